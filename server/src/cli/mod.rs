@@ -1,0 +1,39 @@
+//! The `causeway` command line. Each subcommand lives in its own module with an `Args`
+//! struct (clap derive) and a `run(args)` function; this file only dispatches.
+
+use clap::{Parser, Subcommand};
+
+pub mod simulate;
+pub mod validate;
+
+#[derive(Debug, Parser)]
+#[command(name = "causeway", version, about = "Who made the driver stop? Risk object identification by causal intervention.")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a synthetic data set of dash-cam clips with counterfactual ground truth.
+    Simulate(simulate::Args),
+    /// Check a data set directory against the dataset contract; lists every problem found.
+    Validate(validate::Args),
+}
+
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Simulate(args) => simulate::run(args),
+        Command::Validate(args) => validate::run(args),
+    }
+}
+
+/// Logs go to stderr, filtered by `RUST_LOG` (default `info`).
+pub fn init_tracing() {
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+}

@@ -1,0 +1,1 @@
+//! # causeway-sim (placeholder until the simulator lands)
