@@ -2,16 +2,18 @@
 //!
 //! The vocabulary every other part of Causeway speaks: identifiers, the on-disk dataset
 //! contract (`dataset.json` + `clips/<id>/clip.json` + frames), its reader, writer and
-//! validator, and the evaluation metrics.
+//! validator, the inference result types and the evaluation metrics.
 //!
 //! Why it is shaped so: the simulator writes this contract, the Python trainer reads it, the
 //! server imports it and the wasm frontend displays it. So this crate depends on no other
-//! Causeway crate and on nothing that cannot compile to `wasm32-unknown-unknown` (no file
-//! system in the type definitions; I/O lives in [`io`], which the frontend simply does not
-//! call).
+//! Causeway crate and on nothing that cannot compile to `wasm32-unknown-unknown`. File I/O
+//! lives in [`io`], which the frontend simply does not call.
 
 pub mod dataset;
 pub mod ids;
+pub mod inference;
+pub mod io;
 
 pub use dataset::*;
 pub use ids::{ClipId, IdError, TrackId};
+pub use inference::{Operator, RemovalSet, TrackScore, WindowRef, WindowResult};
