@@ -1,0 +1,143 @@
+"""`python -m causeway_train train|export|evaluate` — see models/README.md."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+# Before torch loads libgomp: spinning OpenMP workers collapse throughput (8x measured) when
+# the two cores are shared with other jobs, such as Rust builds.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+from pathlib import Path
+
+from .variants import REFERENCE, VARIANTS
+
+
+def _ints(s: str) -> list[int]:
+    try:
+        return [int(x) for x in s.split(",") if x]
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {s!r}") from e
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m causeway_train", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+
+    t = sub.add_parser("train", help="train a variant with (or without) intervention")
+    t.add_argument("--data", required=True, help="dataset directory (with dataset.json)")
+    t.add_argument("--out", required=True, help="run directory to create")
+    t.add_argument("--variant", default=REFERENCE, choices=sorted(VARIANTS))
+    t.add_argument("--epochs", type=int, default=10)
+    t.add_argument("--batch-size", type=int, default=16)
+    t.add_argument("--lr", type=float, default=5e-4)
+    t.add_argument("--weight-decay", type=float, default=5e-4)
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--max-minutes", type=float, default=None, help="stop training after this wall time")
+    t.add_argument("--limit-clips", type=int, default=None, help="use at most this many clips per split")
+    t.add_argument("--class-weights", choices=["balanced", "none"], default="balanced")
+    iv = t.add_mutually_exclusive_group()
+    iv.add_argument("--intervention", dest="intervention", action="store_true", default=None,
+                    help="force training with intervention on")
+    iv.add_argument("--no-intervention", dest="intervention", action="store_false",
+                    help="force training with intervention off")
+    t.add_argument("--device", default=None, help="cpu or cuda (default: cuda when present)")
+    t.add_argument("--log-every", type=int, default=20)
+    for name, kind in [("input-width", int), ("input-height", int), ("frames", int), ("width", int),
+                       ("hidden", int), ("roi-size", int), ("roi-channels", int), ("dropout", float)]:
+        t.add_argument(f"--{name}", type=kind, default=None, help="model config override")
+    t.add_argument("--blocks", type=_ints, default=None, help="model config override, e.g. 2,2,2")
+
+    e = sub.add_parser("export", help="write the ONNX graphs and the model card of a run")
+    e.add_argument("--run", required=True)
+    e.add_argument("--out-dir", default="models")
+    e.add_argument("--name", required=True, help="e.g. causeway-synth-v1")
+    e.add_argument("--no-split", action="store_true", help="monolithic graph only")
+    e.add_argument("--no-parity", action="store_true", help="skip the onnxruntime parity check")
+
+    v = sub.add_parser("evaluate", help="go/stop and risk-object accuracy of a run")
+    v.add_argument("--run", required=True)
+    v.add_argument("--data", required=True)
+    v.add_argument("--split", default="val", choices=["train", "val", "test"])
+    v.add_argument("--mask-mode", choices=["conv", "rgb"], default=None,
+                   help="removal operator (default: the run's)")
+    v.add_argument("--limit-clips", type=int, default=None)
+    v.add_argument("--json", default=None, help="also write the numbers to this file")
+    v.add_argument("--device", default=None)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    args = parser().parse_args(argv)
+    # Imported here so `--help` answers without loading torch.
+    if args.command == "train":
+        from .train import TrainConfig, train
+
+        overrides = {k.replace("-", "_"): getattr(args, k.replace("-", "_")) for k in
+                     ["input-width", "input-height", "frames", "width", "hidden", "roi-size", "roi-channels",
+                      "dropout", "blocks"]}
+        tc = TrainConfig(data=args.data, out=args.out, variant=args.variant, epochs=args.epochs,
+                         batch_size=args.batch_size, lr=args.lr, weight_decay=args.weight_decay, seed=args.seed,
+                         max_minutes=args.max_minutes, limit_clips=args.limit_clips,
+                         class_weights=args.class_weights, intervention=args.intervention,
+                         log_every=args.log_every, device=args.device,
+                         model={k: v for k, v in overrides.items() if v is not None})
+        metrics = train(tc, argv=["python -m causeway_train", *argv])
+        print(json.dumps({k: v for k, v in metrics.items() if k != "val"}))
+        if "val" in metrics:
+            print(json.dumps(_summary(metrics["val"]), indent=2))
+        return 0
+    if args.command == "export":
+        from .export import export_graphs, parity, write_card
+        from .train import load_run
+
+        model, config = load_run(args.run)
+        split = not args.no_split and model.cfg.aggregation != "attention"
+        files = export_graphs(model, Path(args.out_dir), args.name, split=split)
+        report = None if args.no_parity else parity(model, files)
+        mpath = Path(args.run) / "metrics.json"
+        metrics = json.loads(mpath.read_text()) if mpath.exists() else None
+        card = write_card(model, files, args.name, config, metrics, report)
+        print(json.dumps({"card": str(card), "files": {k: str(v) for k, v in files.items()}, "parity": report},
+                         indent=2))
+        return 0
+    if args.command == "evaluate":
+        from .batches import WindowSet, cache_frames
+        from .dataset import read_dataset
+        from .evaluate import evaluate
+        from .train import load_run, pick_device
+
+        device = pick_device(args.device)
+        model, _ = load_run(args.run, device)
+        cfg = model.cfg
+        ds = read_dataset(args.data, splits=(args.split,), limit=args.limit_clips)
+        clips = ds.clips[args.split]
+        frames = cache_frames(clips, cfg.input_width, cfg.input_height, ds.manifest, f"decode {args.split}")
+        windows = WindowSet(clips, frames, ds.manifest, cfg.frames, cfg.input_width, cfg.input_height)
+        result = evaluate(model, windows, device, mask_mode=args.mask_mode)
+        result["split"] = args.split
+        if args.json:
+            Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+        print(json.dumps(_summary(result), indent=2))
+        return 0
+    return 2
+
+
+def _summary(val: dict) -> dict:
+    return {
+        "mask_mode": val["mask_mode"],
+        "go_stop_accuracy": {k: round(v["accuracy"], 4) for k, v in val["go_stop"].items()},
+        "risk_top1": {k: f"{v['top1']:.3f} (random {v['random_top1']:.3f}, n={v['windows']})"
+                      for k, v in val["risk"].items()},
+    }
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except (FileNotFoundError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(1)

@@ -1,0 +1,62 @@
+"""Intervention: removing one object from a window (paper, Algorithm 1 and equation 2).
+
+Removing object k means both: zero the pixels of its box in the mask of every frame, and drop
+it from the object list. The same two functions serve training (a random non-causal removal
+from `go` windows) and inference (every object in turn), so they cannot drift apart.
+
+RiskBench's implementation of this paper had three bugs that these functions rule out, each
+pinned by a test: the removed index was drawn as randint(0, N) + 1 (off by one, sometimes past
+the list); boxes stored x1,y1,x2,y2 were unpacked as y1,x1,y2,x2 (a transposed hole); and
+`go` windows with a single object were intervened on too (leaving none, against the
+algorithm's N > 1).
+
+Pixel rule (the Rust engine uses the same, `docs/model-contract.md`): pixel (row r, column c)
+covers [c, c+1) x [r, r+1); it is zeroed when it overlaps the box, i.e. columns
+floor(x1) .. ceil(x2) - 1 and rows floor(y1) .. ceil(y2) - 1, clipped to the image.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .dataset import GO
+
+
+def choose_removal(label: int, n_objects: int, rng: np.random.Generator) -> int | None:
+    """The object to remove from a training window: uniform over 0..N-1 for a `go` window
+    with N > 1 objects, otherwise none (removing a `stop` window's object could remove its
+    cause; removing a lone object would leave a scene the label was not recorded for)."""
+    if label == GO and n_objects > 1:
+        return int(rng.integers(0, n_objects))
+    return None
+
+
+def box_pixels(box, width: int, height: int) -> tuple[int, int, int, int]:
+    """(row0, row1, col0, col1), half-open, of the pixels a box x1,y1,x2,y2 overlaps."""
+    x1, y1, x2, y2 = (float(v) for v in box)
+    c0 = min(max(math.floor(x1), 0), width)
+    c1 = min(max(math.ceil(x2), 0), width)
+    r0 = min(max(math.floor(y1), 0), height)
+    r1 = min(max(math.ceil(y2), 0), height)
+    return r0, r1, c0, c1
+
+
+def erase_box(mask: np.ndarray, box) -> None:
+    """Zeroes, in place, the pixels of `box` in a mask [..., H, W]."""
+    height, width = mask.shape[-2:]
+    r0, r1, c0, c1 = box_pixels(box, width, height)
+    mask[..., r0:r1, c0:c1] = 0
+
+
+def remove_object(masks: np.ndarray, boxes: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Object k removed: masks [T, 1, H, W] with its box zeroed in every frame (a new
+    array), and boxes [T, N-1, 4] without it. `boxes` are at the mask's resolution."""
+    t, n = boxes.shape[:2]
+    if not 0 <= k < n:
+        raise IndexError(f"object {k} is not in a list of {n}")
+    out = masks.copy()
+    for f in range(t):
+        erase_box(out[f], boxes[f, k])
+    return out, np.delete(boxes, k, axis=1)

@@ -1,0 +1,211 @@
+"""Training with intervention (paper, Algorithm 1) and the run directory it leaves.
+
+A run directory holds: `config.json` (variant, model config, training settings, data set,
+the command), `log.jsonl` (one JSON object per logged step and per epoch), `model.safetensors`
+(the weights after the latest epoch), `metrics.json` (the final validation numbers). Adam with
+the paper's learning rate 5e-4 and weight decay 5e-4, batch 16; the epoch count is the paper's
+10, cut short by `max_minutes` for CPU budgets.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from safetensors.torch import load_file, save_file
+from torch.utils.data import DataLoader
+from tqdm import tqdm
+
+from .batches import WindowSet, cache_frames, collate, normalise
+from .dataset import GO, STOP, read_dataset
+from .evaluate import evaluate, go_stop_accuracy
+from .model import DrivingModel, ModelConfig, logits_of, parameter_count
+from .variants import variant as find_variant
+
+
+@dataclass
+class TrainConfig:
+    data: str
+    out: str
+    variant: str = "partial_cnn_object"
+    epochs: int = 10
+    batch_size: int = 16
+    lr: float = 5e-4
+    weight_decay: float = 5e-4
+    seed: int = 0
+    max_minutes: float | None = None
+    limit_clips: int | None = None  # per split, for quick runs
+    class_weights: str = "balanced"  # or "none"
+    intervention: bool | None = None  # None: the variant's
+    log_every: int = 20
+    device: str | None = None
+    model: dict = field(default_factory=dict)  # ModelConfig overrides on top of the variant
+
+
+def pick_device(name: str | None) -> torch.device:
+    if name:
+        return torch.device(name)
+    return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+
+
+def build_model(tc: TrainConfig) -> tuple[DrivingModel, bool]:
+    v = find_variant(tc.variant)
+    cfg = ModelConfig(**{**v.model, **tc.model})
+    intervention = v.intervention if tc.intervention is None else tc.intervention
+    return DrivingModel(cfg), intervention
+
+
+def save_weights(model: DrivingModel, path: Path) -> None:
+    state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
+    tmp = path.with_suffix(".tmp")
+    save_file(state, str(tmp))
+    tmp.replace(path)
+
+
+def load_run(run: Path | str, device="cpu") -> tuple[DrivingModel, dict]:
+    """The trained model of a run directory (eval mode) and its config.json."""
+    run = Path(run)
+    cpath = run / "config.json"
+    if not cpath.exists():
+        raise FileNotFoundError(f"{cpath}: not a run directory (no config.json)")
+    config = json.loads(cpath.read_text())
+    model = DrivingModel(ModelConfig.from_dict(config["model"]))
+    wpath = run / "model.safetensors"
+    if not wpath.exists():
+        raise FileNotFoundError(f"{wpath}: the run has no weights yet")
+    model.load_state_dict(load_file(str(wpath)), strict=True)
+    return model.to(device).eval(), config
+
+
+class JsonlLog:
+    def __init__(self, path: Path):
+        self.file = path.open("a")
+
+    def write(self, **record) -> None:
+        self.file.write(json.dumps(record) + "\n")
+        self.file.flush()
+
+
+def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
+    torch.manual_seed(tc.seed)
+    np.random.seed(tc.seed)
+    device = pick_device(tc.device)
+    out = Path(tc.out)
+    out.mkdir(parents=True, exist_ok=True)
+    model, intervention = build_model(tc)
+    cfg = model.cfg
+    model.to(device)
+
+    ds = read_dataset(tc.data, splits=("train", "val"), limit=tc.limit_clips)
+    m = ds.manifest
+    sets = {}
+    for split in ("train", "val"):
+        frames = cache_frames(ds.clips[split], cfg.input_width, cfg.input_height, m, f"decode {split}")
+        sets[split] = WindowSet(ds.clips[split], frames, m, cfg.frames, cfg.input_width, cfg.input_height,
+                                intervention=(split == "train" and intervention), seed=tc.seed)
+    train_set, val_set = sets["train"], sets["val"]
+    if len(train_set) == 0:
+        raise ValueError(f"{tc.data}: no training windows of {cfg.frames} frames")
+    labels = np.array([w.label for w in train_set.windows])
+    counts = np.bincount(labels, minlength=2)
+    weight = None
+    if tc.class_weights == "balanced" and counts.min() > 0:
+        weight = torch.tensor(counts.sum() / (2.0 * counts), dtype=torch.float32, device=device)
+
+    generator = {
+        "name": m.generator.get("name") if m.generator else None,
+        "version": m.generator.get("version") if m.generator else None,
+        "seed": m.generator.get("seed") if m.generator else None,
+    }
+    config = {
+        "variant": tc.variant,
+        "model": cfg.to_dict(),
+        "intervention": intervention,
+        "training": {k: v for k, v in vars(tc).items() if k not in ("model",)},
+        "data": {
+            "name": m.name, "path": str(Path(tc.data).resolve()), "image": [m.width, m.height],
+            "fps": m.fps, "generator": generator,
+            "clips": {s: len(ds.clips[s]) for s in ds.clips},
+            "clips_in_manifest": sum(len(v) for v in m.splits.values()),
+            "train_windows": len(train_set), "val_windows": len(val_set),
+            "train_windows_go_stop": [int(counts[GO]), int(counts[STOP])],
+        },
+        "parameters": parameter_count(model),
+        "command": " ".join(argv if argv is not None else sys.argv),
+        "device": str(device),
+        "torch": torch.__version__,
+        "threads": torch.get_num_threads(),
+    }
+    (out / "config.json").write_text(json.dumps(config, indent=2) + "\n")
+    log = JsonlLog(out / "log.jsonl")
+
+    optimiser = torch.optim.Adam(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
+    loader_gen = torch.Generator().manual_seed(tc.seed)
+    loader = DataLoader(train_set, batch_size=tc.batch_size, shuffle=True, collate_fn=collate,
+                        generator=loader_gen, num_workers=0, drop_last=len(train_set) > tc.batch_size)
+    # A partial CNN trained with intervention removes with the convolution mask (paper IV-C).
+    train_mode = "conv" if cfg.backbone == "partial" else "rgb"
+    start = time.time()
+    deadline = start + tc.max_minutes * 60 if tc.max_minutes else None
+    step, windows_seen, stopped_early, train_seconds = 0, 0, False, 0.0
+    epochs_done = 0
+    for epoch in range(tc.epochs):
+        train_set.set_epoch(epoch)
+        model.train()
+        model.encoder.mask_mode = train_mode
+        running, running_ok, running_n = 0.0, 0, 0
+        t_epoch = time.time()
+        bar = tqdm(loader, desc=f"epoch {epoch + 1}/{tc.epochs}", unit="batch", leave=False)
+        for batch in bar:
+            logits = logits_of(model(normalise(batch["frames"].to(device)), batch["masks"].to(device),
+                                     batch["boxes"].to(device), batch["obj_valid"].to(device)))
+            y = batch["label"].to(device)
+            loss = F.cross_entropy(logits, y, weight=weight)
+            optimiser.zero_grad(set_to_none=True)
+            loss.backward()
+            optimiser.step()
+            step += 1
+            b = y.shape[0]
+            windows_seen += b
+            running += loss.item() * b
+            running_ok += int((logits.argmax(1) == y).sum())
+            running_n += b
+            if step % tc.log_every == 0:
+                elapsed = time.time() - start
+                log.write(kind="step", step=step, epoch=epoch, loss=running / running_n,
+                          train_accuracy=running_ok / running_n, elapsed_s=round(elapsed, 2))
+                bar.set_postfix(loss=f"{running / running_n:.3f}", acc=f"{running_ok / running_n:.2f}")
+            if deadline and time.time() > deadline:
+                stopped_early = True
+                break
+        train_seconds += time.time() - t_epoch
+        model.encoder.mask_mode = cfg.mask_mode
+        val = go_stop_accuracy(model, val_set, device, progress=False) if len(val_set) else {}
+        save_weights(model, out / "model.safetensors")
+        epochs_done = epoch + 1
+        log.write(kind="epoch", epoch=epoch, step=step, train_loss=running / max(running_n, 1),
+                  train_accuracy=running_ok / max(running_n, 1),
+                  val_go_stop_accuracy=val.get("all", {}).get("accuracy"),
+                  windows_per_s=windows_seen / max(train_seconds, 1e-9), elapsed_s=round(time.time() - start, 2),
+                  partial_epoch=stopped_early)
+        tqdm.write(f"epoch {epoch + 1}: loss {running / max(running_n, 1):.4f}, val go/stop "
+                   f"{val.get('all', {}).get('accuracy', float('nan')):.3f}")
+        if stopped_early:
+            break
+
+    metrics = {"epochs": epochs_done, "steps": step, "stopped_early": stopped_early,
+               "train_seconds": round(train_seconds, 1),
+               "train_windows_per_s": round(windows_seen / max(train_seconds, 1e-9), 2),
+               "train_clips_per_s": round(windows_seen / max(train_seconds, 1e-9) / max(
+                   len(train_set) / max(len(ds.clips["train"]), 1), 1e-9), 3)}
+    if len(val_set):
+        metrics["val"] = evaluate(model, val_set, device)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    log.write(kind="final", **{k: v for k, v in metrics.items() if k != "val"})
+    return metrics

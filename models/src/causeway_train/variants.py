@@ -1,0 +1,61 @@
+"""The driving-model variants of the paper's ablation (Table 2), plus the object-level
+attention baseline (Table 3's "object-level attention selector", Wang et al. 2018).
+
+Each variant is one flag set: backbone (vanilla / partial convolutions), the inference-time
+removal operator ("rgb": zero the pixels; "conv": zero the partial-conv mask), the object
+branch, training with intervention, and aggregation (mean message passing / attention).
+Following the paper (section IV-C), a partial CNN trained with intervention removes objects
+with the convolution mask during training whatever its inference operator; so the rgb and
+conv rows of one training setting can share a trained model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Variant:
+    name: str
+    model: dict  # ModelConfig overrides
+    intervention: bool  # training with intervention (Algorithm 1)
+    table_row: str  # how Table 2 names the row
+
+    @property
+    def trains_like(self) -> str:
+        """Variants that differ only in the inference operator train identically."""
+        m = dict(self.model)
+        m.pop("mask_mode", None)
+        return f"{sorted(m.items())}|{self.intervention}"
+
+
+REFERENCE = "partial_cnn_object"
+
+VARIANTS: dict[str, Variant] = {
+    v.name: v
+    for v in [
+        Variant("vanilla_cnn", {"backbone": "vanilla", "mask_mode": "rgb", "use_objects": False}, False,
+                "Vanilla CNN / RGB / no TwI"),
+        Variant("partial_cnn_rgb", {"mask_mode": "rgb", "use_objects": False}, False,
+                "Partial CNN / RGB / no TwI"),
+        Variant("partial_cnn_rgb_twi", {"mask_mode": "rgb", "use_objects": False}, True,
+                "Partial CNN / RGB / TwI"),
+        Variant("partial_cnn_conv", {"mask_mode": "conv", "use_objects": False}, False,
+                "Partial CNN / Convolution / no TwI"),
+        Variant("partial_cnn_conv_twi", {"mask_mode": "conv", "use_objects": False}, True,
+                "Partial CNN / Convolution / TwI"),
+        Variant("partial_cnn_object_no_twi", {"mask_mode": "conv", "use_objects": True}, False,
+                "Partial CNN + Object / Convolution / no TwI"),
+        Variant(REFERENCE, {"mask_mode": "conv", "use_objects": True}, True,
+                "Partial CNN + Object / Convolution / TwI (ours, the reference)"),
+        Variant("partial_cnn_object_attention",
+                {"mask_mode": "conv", "use_objects": True, "aggregation": "attention"}, True,
+                "object-level attention (Table 3 baseline), Partial CNN + Object, TwI"),
+    ]
+}
+
+
+def variant(name: str) -> Variant:
+    if name not in VARIANTS:
+        raise ValueError(f"unknown variant {name!r}; one of {', '.join(VARIANTS)}")
+    return VARIANTS[name]

@@ -1,0 +1,132 @@
+import pytest
+import torch
+import torchvision
+
+from causeway_train.model import Backbone, DrivingModel, ModelConfig, load_torchvision_resnet, logits_of
+from causeway_train.variants import VARIANTS
+
+TINY = dict(input_width=64, input_height=32, width=8, blocks=(1, 1, 1), hidden=12, roi_size=4, roi_channels=5,
+            fc=(16, 8, 4))
+
+
+def tiny_model(name: str, **over) -> DrivingModel:
+    torch.manual_seed(0)
+    return DrivingModel(ModelConfig(**{**TINY, **VARIANTS[name].model, **over}))
+
+
+def inputs(b: int, n: int, seed: int = 0, t: int = 3, h: int = 32, w: int = 64):
+    g = torch.Generator().manual_seed(seed)
+    xy = torch.rand(b, t, n, 2, generator=g) * torch.tensor([w * 0.6, h * 0.6])
+    boxes = torch.cat([xy, xy + torch.tensor([w * 0.3, h * 0.3])], dim=3)
+    masks = torch.ones(b, t, 1, h, w)
+    masks[:, :, :, 4:12, 10:30] = 0
+    return torch.randn(b, t, 3, h, w, generator=g), masks, boxes, torch.ones(b, n)
+
+
+@pytest.mark.parametrize("name", sorted(VARIANTS))
+@pytest.mark.parametrize("n", [0, 1, 7])
+def test_every_variant_runs_forward_and_backward_and_every_parameter_gets_a_gradient(name, n):
+    model = tiny_model(name, dropout=0.0).train()
+    out = model(*inputs(3, n))
+    logits = logits_of(out)
+    assert logits.shape == (3, 2) and torch.isfinite(logits).all()
+    if isinstance(out, tuple):
+        assert out[1].shape == (3, n)
+    (logits[:, 0].sum() - logits[:, 1].sum()).backward()
+    for pname, p in model.named_parameters():
+        assert p.grad is not None, f"{pname} got no gradient"
+        assert torch.isfinite(p.grad).all(), f"{pname} has a non-finite gradient"
+        # With objects present every weight takes part; with none, the object branch may not.
+        if n >= 2 or not (pname.startswith("decoder.obj") or pname.startswith("decoder.roi")
+                          or pname.startswith("decoder.att")):
+            assert p.grad.abs().sum() > 0, f"{pname} has an all-zero gradient"
+
+
+@pytest.mark.parametrize("name", ["partial_cnn_object", "partial_cnn_object_attention"])
+def test_appending_invalid_objects_changes_nothing(name):
+    model = tiny_model(name).eval()
+    frames, masks, boxes, valid = inputs(2, 3)
+    junk = torch.tensor([1.0, 2.0, 50.0, 30.0]).expand(2, 3, 4, 4)
+    with torch.no_grad():
+        a = model(frames, masks, boxes, valid)
+        b = model(frames, masks, torch.cat([boxes, junk], 2), torch.cat([valid, torch.zeros(2, 4)], 1))
+    torch.testing.assert_close(logits_of(a), logits_of(b), rtol=0, atol=1e-5)
+    if isinstance(a, tuple):
+        torch.testing.assert_close(a[1], b[1][:, :3], rtol=0, atol=1e-6)
+        assert torch.all(b[1][:, 3:] == 0)
+
+
+def test_no_objects_and_only_invalid_objects_give_the_same_answer():
+    model = tiny_model("partial_cnn_object").eval()
+    frames, masks, boxes, _ = inputs(2, 2)
+    with torch.no_grad():
+        none = model(frames, masks, boxes[:, :, :0], torch.zeros(2, 0))
+        invalid = model(frames, masks, boxes, torch.zeros(2, 2))
+    torch.testing.assert_close(none, invalid, rtol=0, atol=1e-6)
+
+
+def test_attention_weights_sum_to_one_over_the_valid_objects():
+    model = tiny_model("partial_cnn_object_attention").eval()
+    frames, masks, boxes, valid = inputs(2, 5)
+    valid[0, 1] = 0
+    with torch.no_grad():
+        _, att = model(frames, masks, boxes, valid)
+        _, att_none = model(frames, masks, boxes, torch.zeros(2, 5))
+    torch.testing.assert_close(att.sum(1), torch.ones(2))
+    assert att[0, 1] == 0 and (att >= 0).all()
+    assert torch.all(att_none == 0)
+
+
+def test_the_object_branch_makes_the_answer_depend_on_the_object_list():
+    model = tiny_model("partial_cnn_object").eval()
+    frames, masks, boxes, valid = inputs(1, 3)
+    with torch.no_grad():
+        a = model(frames, masks, boxes, valid)
+        b = model(frames, masks, boxes[:, :, 1:], valid[:, 1:])
+    assert not torch.allclose(a, b)
+
+
+def test_imagenet_resnet_weights_from_a_local_file_load_into_the_partial_backbone(tmp_path):
+    torch.manual_seed(1)
+    resnet = torchvision.models.resnet18(weights=None).eval()
+    for m in resnet.modules():  # non-trivial batch-norm statistics, as trained weights have
+        if isinstance(m, torch.nn.BatchNorm2d):
+            m.running_mean.uniform_(-0.5, 0.5)
+            m.running_var.uniform_(0.5, 2.0)
+    path = tmp_path / "resnet18.pth"
+    torch.save(resnet.state_dict(), path)
+
+    cfg = ModelConfig(width=64, blocks=(2, 2, 2), input_width=96, input_height=64)
+    state = torch.load(path, map_location="cpu", weights_only=True)
+    partial = Backbone(cfg).eval()
+    skipped = load_torchvision_resnet(partial, state)
+    assert any(k.startswith("layer4.") for k in skipped) and "fc.weight" in skipped
+    for k, v in partial.state_dict().items():
+        assert torch.equal(v, state[k]), k
+
+    # The same weights in the vanilla layout reproduce torchvision's own forward exactly:
+    # the keys map to the right layers.
+    vanilla = Backbone(ModelConfig(**{**cfg.to_dict(), "backbone": "vanilla", "mask_mode": "rgb"})).eval()
+    load_torchvision_resnet(vanilla, state)
+    x = torch.randn(2, 3, 64, 96)
+    with torch.no_grad():
+        ref = resnet.layer3(resnet.layer2(resnet.layer1(resnet.maxpool(resnet.relu(resnet.bn1(resnet.conv1(x)))))))
+        got, _ = vanilla(x, torch.ones(2, 1, 64, 96))
+        got_partial, _ = partial(x, torch.ones(2, 1, 64, 96))
+    torch.testing.assert_close(got, ref, rtol=1e-4, atol=1e-4)
+    assert got_partial.shape == ref.shape
+
+
+def test_resnet_weights_of_another_layout_are_refused_with_the_key_named():
+    state = torchvision.models.resnet18(weights=None).state_dict()
+    with pytest.raises(ValueError, match=r"conv1\.weight.*shape"):
+        load_torchvision_resnet(Backbone(ModelConfig(width=32)), state)
+    with pytest.raises(ValueError, match="not a torchvision ResNet"):
+        load_torchvision_resnet(Backbone(ModelConfig()), {"weight": torch.zeros(1)})
+
+
+def test_invalid_configs_are_refused_with_the_reason():
+    with pytest.raises(ValueError, match="multiple of the feature stride"):
+        ModelConfig(input_width=100, input_height=96)
+    with pytest.raises(ValueError, match="vanilla CNN has no mask"):
+        ModelConfig(backbone="vanilla", mask_mode="conv")
