@@ -13,6 +13,7 @@ pub mod dataset;
 pub mod ids;
 pub mod inference;
 pub mod io;
+pub mod validate;
 
 pub use dataset::*;
 pub use ids::{ClipId, IdError, TrackId};
