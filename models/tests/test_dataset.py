@@ -70,3 +70,15 @@ def test_a_clip_listed_in_the_manifest_but_absent_is_reported(tiny_dataset, tmp_
     shutil.rmtree(root / "clips" / "tiny-0001")
     with pytest.raises(DatasetError, match=r"tiny-0001/clip\.json: missing"):
         read_dataset(root, splits=("train",))
+
+
+def test_clips_are_judged_by_the_committed_json_schema(tiny_dataset, tmp_path):
+    assert DEFAULT_SCHEMA.exists(), "docs/dataset.schema.json is the contract's schema"
+    read_dataset(tiny_dataset, splits=("train", "val", "test"))  # the fixture follows it
+    root = _copy(tiny_dataset, tmp_path / "d")
+    cpath = root / "clips" / "tiny-0002" / "clip.json"
+    clip = json.loads(cpath.read_text())
+    clip["colour"] = "red"  # serde's deny_unknown_fields would refuse it too
+    cpath.write_text(json.dumps(clip))
+    with pytest.raises(DatasetError, match=r"tiny-0002/clip\.json: does not match the dataset schema"):
+        read_dataset(root, splits=("train",))

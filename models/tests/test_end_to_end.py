@@ -1,0 +1,55 @@
+import json
+
+import numpy as np
+import onnxruntime as ort
+import torch
+
+from causeway_train.__main__ import main
+from causeway_train.batches import WindowSet, cache_frames, collate, normalise
+from causeway_train.dataset import read_dataset
+from causeway_train.train import load_run
+
+TINY_FLAGS = ["--input-width", "64", "--input-height", "32", "--width", "8", "--blocks", "1,1,1", "--hidden", "12",
+              "--roi-size", "4", "--roi-channels", "5"]
+
+
+def test_a_tiny_run_trains_exports_and_evaluates_end_to_end(tiny_dataset, tmp_path, capsys):
+    run, out = tmp_path / "run", tmp_path / "export"
+    assert main(["train", "--data", str(tiny_dataset), "--out", str(run), "--epochs", "2", "--batch-size", "4",
+                 "--log-every", "1", *TINY_FLAGS]) == 0
+    config = json.loads((run / "config.json").read_text())
+    assert config["variant"] == "partial_cnn_object" and config["intervention"] is True
+    assert config["model"]["input_width"] == 64 and config["data"]["clips"] == {"train": 6, "val": 2}
+    log = [json.loads(line) for line in (run / "log.jsonl").read_text().splitlines()]
+    assert [r["epoch"] for r in log if r["kind"] == "epoch"] == [0, 1]
+    assert all(np.isfinite(r["loss"]) for r in log if r["kind"] == "step")
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert 0 <= metrics["val"]["go_stop"]["all"]["accuracy"] <= 1
+    assert metrics["val"]["risk"]["all"]["windows"] > 0
+
+    assert main(["export", "--run", str(run), "--out-dir", str(out), "--name", "tiny-v1", "--no-split"]) == 0
+    card = json.loads((out / "tiny-v1.card.json").read_text())
+    assert card["training_command"].startswith("python -m causeway_train train --data")
+    assert card["metrics"]["val_go_stop_accuracy"] == metrics["val"]["go_stop"]["all"]["accuracy"]
+    assert max(card["parity"]["torch_vs_onnxruntime"].values()) <= 1e-4
+
+    # The exported graph answers a real window of the data set as the checkpoint does.
+    model, _ = load_run(run)
+    ds = read_dataset(tiny_dataset, splits=("val",))
+    clips = ds.clips["val"]
+    windows = WindowSet(clips, cache_frames(clips, 64, 32, ds.manifest, "decode"), ds.manifest, 3, 64, 32)
+    batch = collate([windows[i] for i in range(len(windows))])
+    feeds = {"frames": normalise(batch["frames"]), "masks": batch["masks"], "boxes": batch["boxes"],
+             "obj_valid": batch["obj_valid"]}
+    with torch.no_grad():
+        ref = model(*feeds.values()).numpy()
+    sess = ort.InferenceSession(str(out / "tiny-v1.onnx"), providers=["CPUExecutionProvider"])
+    (got,) = sess.run(None, {k: v.numpy() for k, v in feeds.items()})
+    assert np.abs(got - ref).max() <= 1e-4
+
+    capsys.readouterr()
+    assert main(["evaluate", "--run", str(run), "--data", str(tiny_dataset), "--split", "val",
+                 "--json", str(tmp_path / "eval.json")]) == 0
+    evaluated = json.loads((tmp_path / "eval.json").read_text())
+    assert evaluated["go_stop"] == metrics["val"]["go_stop"]
+    assert evaluated["risk"] == metrics["val"]["risk"]

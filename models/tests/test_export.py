@@ -1,0 +1,130 @@
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import onnx
+import onnxruntime as ort
+import pytest
+import torch
+
+from causeway_train.export import example_inputs, export_graphs, parity, write_card
+from causeway_train.model import DrivingModel, ModelConfig
+from causeway_train.variants import VARIANTS
+
+TINY = dict(input_width=64, input_height=32, width=8, blocks=(1, 1, 1), hidden=12, roi_size=4, roi_channels=5,
+            fc=(16, 8, 4))
+EXPORTED = ["partial_cnn_object", "partial_cnn_object_attention", "partial_cnn_conv", "vanilla_cnn"]
+MODELS_DIR = Path(__file__).resolve().parents[1]
+
+
+def _trained_like(model: DrivingModel) -> DrivingModel:
+    """Random weights plus non-trivial batch-norm statistics, so parity is not tested on a
+    model whose normalisations are identities."""
+    g = torch.Generator().manual_seed(5)
+    for m in model.modules():
+        if isinstance(m, torch.nn.BatchNorm2d):
+            m.running_mean.copy_(torch.rand(m.running_mean.shape, generator=g) - 0.5)
+            m.running_var.copy_(torch.rand(m.running_var.shape, generator=g) + 0.5)
+    return model.eval()
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    out = {}
+    for name in EXPORTED:
+        torch.manual_seed(0)
+        model = _trained_like(DrivingModel(ModelConfig(**{**TINY, **VARIANTS[name].model})))
+        split = name == "partial_cnn_object"
+        files = export_graphs(model, tmp_path_factory.mktemp(name), name, split=split)
+        out[name] = (model, files)
+    return out
+
+
+@pytest.mark.parametrize("name", EXPORTED)
+def test_onnxruntime_matches_pytorch_for_0_1_5_and_12_objects(exported, name):
+    model, files = exported[name]
+    report = parity(model, files, ns=(0, 1, 5, 12))
+    for n, diff in report["torch_vs_onnxruntime"].items():
+        assert diff <= 1e-4, f"N={n}: max |Δ| {diff}"
+    for n, diff in report["split_vs_monolithic"].items():
+        assert diff <= 1e-5, f"N={n}: split pair differs by {diff}"
+    if "encoder" in files:
+        assert set(report["split_vs_monolithic"]) == {"0", "1", "5", "12"}
+
+
+def _io(path: Path):
+    m = onnx.load(str(path))
+    dims = lambda v: [d.dim_param or d.dim_value for d in v.type.tensor_type.shape.dim]  # noqa: E731
+    return m, {i.name: dims(i) for i in m.graph.input}, {o.name: dims(o) for o in m.graph.output}
+
+
+def test_graphs_have_the_contract_names_opset_and_weights_inside(exported):
+    _, files = exported["partial_cnn_object"]
+    m, ins, outs = _io(files["monolithic"])
+    assert list(ins) == ["frames", "masks", "boxes", "obj_valid"] and list(outs) == ["logits"]
+    assert ins["frames"][1:] == [3, 3, 32, 64] and isinstance(ins["frames"][0], str)
+    assert isinstance(ins["boxes"][2], str) and ins["boxes"][3] == 4  # N dynamic
+    assert max(o.version for o in m.opset_import if o.domain in ("", "ai.onnx")) >= 18
+    for init in m.graph.initializer:
+        assert init.data_location != onnx.TensorProto.EXTERNAL, init.name
+    _, ins, outs = _io(files["encoder"])
+    assert list(ins) == ["frame", "mask"] and list(outs) == ["feature_map", "ego_feature"]
+    assert outs["feature_map"][1:] == [32, 2, 4]  # C = 4 * width, h = 32/16, w = 64/16
+    _, ins, outs = _io(files["decoder"])
+    assert list(ins) == ["feature_maps", "ego_features", "boxes", "obj_valid"] and list(outs) == ["logits"]
+    _, _, outs = _io(exported["partial_cnn_object_attention"][1]["monolithic"])
+    assert list(outs) == ["logits", "attention"]
+
+
+def test_a_batch_of_one_window_without_objects_runs_in_onnxruntime(exported):
+    for name, (model, files) in exported.items():
+        sess = ort.InferenceSession(str(files["monolithic"]), providers=["CPUExecutionProvider"])
+        ex = {k: v.numpy() for k, v in example_inputs(model, b=1, n=0).items()}
+        outs = sess.run(None, ex)
+        assert outs[0].shape == (1, 2) and np.isfinite(outs[0]).all(), name
+
+
+def test_the_card_records_each_graph_by_sha256(exported, tmp_path):
+    model, files = exported["partial_cnn_object"]
+    card_path = write_card(model, files, "tiny", {"variant": "partial_cnn_object", "data": {"fps": 3.0}}, None, None)
+    card = json.loads(card_path.read_text())
+    assert set(card["graphs"]) == {"monolithic", "encoder", "decoder"}
+    for role, g in card["graphs"].items():
+        assert g["sha256"] == hashlib.sha256(files[role].read_bytes()).hexdigest()
+    assert card["input"] == {"width": 64, "height": 32} and card["class_order"] == ["go", "stop"]
+    assert card["feature_stride"] == 16 and card["feature_channels"] == 32
+    assert card["window"] == {"frames": 3, "fps": 3.0}
+
+
+@pytest.mark.parametrize("name", ["causeway-synth-v1", "causeway-synth-v1-attention"])
+def test_the_shipped_model_matches_its_card_and_the_contract(name):
+    card = json.loads((MODELS_DIR / f"{name}.card.json").read_text())
+    for role, g in card["graphs"].items():
+        data = (MODELS_DIR / g["file"]).read_bytes()
+        assert hashlib.sha256(data).hexdigest() == g["sha256"], f"{role}: card sha256 is stale"
+    w, h, t = card["input"]["width"], card["input"]["height"], card["window"]["frames"]
+    mono = ort.InferenceSession(str(MODELS_DIR / card["graphs"]["monolithic"]["file"]),
+                                providers=["CPUExecutionProvider"])
+    assert [o.name for o in mono.get_outputs()] == card["outputs"]
+    rng = np.random.default_rng(0)
+    for n in (0, 3):
+        feeds = {"frames": rng.standard_normal((2, t, 3, h, w), dtype=np.float32),
+                 "masks": np.ones((2, t, 1, h, w), np.float32),
+                 "boxes": np.tile(np.array([10, 10, 60, 50], np.float32), (2, t, n, 1)),
+                 "obj_valid": np.ones((2, n), np.float32)}
+        outs = mono.run(None, feeds)
+        assert outs[0].shape == (2, 2) and np.isfinite(outs[0]).all()
+        if "encoder" in card["graphs"]:
+            enc = ort.InferenceSession(str(MODELS_DIR / card["graphs"]["encoder"]["file"]),
+                                       providers=["CPUExecutionProvider"])
+            dec = ort.InferenceSession(str(MODELS_DIR / card["graphs"]["decoder"]["file"]),
+                                       providers=["CPUExecutionProvider"])
+            fmap, ego = enc.run(None, {"frame": feeds["frames"].reshape(2 * t, 3, h, w),
+                                       "mask": feeds["masks"].reshape(2 * t, 1, h, w)})
+            s = card["feature_stride"]
+            assert fmap.shape == (2 * t, card["feature_channels"], h // s, w // s)
+            (logits,) = dec.run(None, {"feature_maps": fmap.reshape(2, t, *fmap.shape[1:]),
+                                       "ego_features": ego.reshape(2, t, -1), "boxes": feeds["boxes"],
+                                       "obj_valid": feeds["obj_valid"]})
+            assert np.abs(logits - outs[0]).max() <= 1e-5
