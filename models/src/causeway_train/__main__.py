@@ -45,6 +45,7 @@ def parser() -> argparse.ArgumentParser:
                     help="force training with intervention off")
     t.add_argument("--device", default=None, help="cpu or cuda (default: cuda when present)")
     t.add_argument("--log-every", type=int, default=20)
+    t.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     for name, kind in [("input-width", int), ("input-height", int), ("frames", int), ("width", int),
                        ("hidden", int), ("roi-size", int), ("roi-channels", int), ("dropout", float)]:
         t.add_argument(f"--{name}", type=kind, default=None, help="model config override")
@@ -83,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
                          batch_size=args.batch_size, lr=args.lr, weight_decay=args.weight_decay, seed=args.seed,
                          max_minutes=args.max_minutes, limit_clips=args.limit_clips,
                          class_weights=args.class_weights, intervention=args.intervention,
-                         log_every=args.log_every, device=args.device,
+                         log_every=args.log_every, device=args.device, threads=args.threads,
                          model={k: v for k, v in overrides.items() if v is not None})
         metrics = train(tc, argv=["python -m causeway_train", *argv])
         print(json.dumps({k: v for k, v in metrics.items() if k != "val"}))

@@ -14,8 +14,9 @@ Shape symbols (used in every docstring and comment below):
       -> Encoder, one frame at a time: partial-convolution ResNet
          feature_map [B*T,C,h,w]; ego_feature = mean over h,w [B*T,C]
     ego_features [B,T,C] -> ego LSTM -> h_e [B,E]
-    boxes [B,T,N,4] (+1 always-invalid dummy) -> RoIAlign on feature_map [B*T*(N+1),C,R,R]
-      -> 1x1 conv to D, flatten [.., D*R*R] -> object LSTM, shared by all objects -> h_i [B,N+1,E]
+    boxes [B,T,N,4] (+1 always-invalid dummy) -> 1x1 conv of feature_map to D channels
+      -> RoIAlign [B*T*(N+1),D,R,R] -> ReLU, flatten [.., D*R*R]
+      -> object LSTM, shared by all objects -> h_i [B,N+1,E]
     g = h_e (+) mean over valid i of h_i     (attention variant: attention-weighted sum)
     g -> FC 100-50-10 -> 2 logits, class order (go, stop)
 
@@ -273,9 +274,12 @@ class Decoder(nn.Module):
         frame_index = torch.arange(b * t, dtype=boxes.dtype, device=boxes.device)
         frame_index = frame_index.view(b * t, 1, 1).expand(b * t, n, 1)
         rois = torch.cat([frame_index, boxes.reshape(b * t, n, 4)], dim=2).reshape(b * t * n, 5)
-        pooled = roi_align(fmap, rois, output_size=cfg.roi_size, spatial_scale=1.0 / cfg.feature_stride,
-                           sampling_ratio=2, aligned=True)
-        reduced = F.relu(self.roi_reduce(pooled))  # [B*T*N, D, R, R]
+        # The 1x1 reduction to D channels runs before RoIAlign: both are linear and commute
+        # (bilinear weights sum to 1), and pooling D = 20 channels instead of C is ~6x cheaper
+        # (RoIAlign's CPU backward was 17 % of a training step).
+        pooled = roi_align(self.roi_reduce(fmap), rois, output_size=cfg.roi_size,
+                           spatial_scale=1.0 / cfg.feature_stride, sampling_ratio=2, aligned=True)
+        reduced = F.relu(pooled)  # [B*T*N, D, R, R]
         seq = reduced.reshape(b, t, n, -1).permute(0, 2, 1, 3).reshape(b * n, t, -1)
         out, _ = self.obj_lstm(seq)
         return out[:, -1].reshape(b, n, -1)

@@ -45,6 +45,7 @@ class TrainConfig:
     intervention: bool | None = None  # None: the variant's
     log_every: int = 20
     device: str | None = None
+    threads: int | None = None  # torch CPU threads (default: torch's, one per core)
     model: dict = field(default_factory=dict)  # ModelConfig overrides on top of the variant
 
 
@@ -93,6 +94,8 @@ class JsonlLog:
 
 
 def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
+    if tc.threads:
+        torch.set_num_threads(tc.threads)
     torch.manual_seed(tc.seed)
     np.random.seed(tc.seed)
     device = pick_device(tc.device)
