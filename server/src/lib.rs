@@ -6,3 +6,4 @@
 //! set; nothing depends on it.
 
 pub mod cli;
+pub mod engine;
