@@ -5,5 +5,6 @@
 //! `causeway-core` for the vocabulary and on `causeway-sim` for the embedded default data
 //! set; nothing depends on it.
 
+pub mod baselines;
 pub mod cli;
 pub mod engine;

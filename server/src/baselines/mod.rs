@@ -1,0 +1,90 @@
+//! Baselines for risk object identification: pure functions of a clip and a window, returning
+//! the same [`WindowResult`] as the intervention model so that one evaluation serves all.
+//!
+//! - [`random`]: a reproducible coin per track, the floor every method must beat.
+//! - [`range`]: the nearest object is the risk object.
+//! - [`ttc`]: the object with the shortest time to collision under constant velocities is the
+//!   risk object. This is the *collision-based* definition of risk that the paper argues
+//!   against: it asks "what would hit the ego?", not "what made the driver stop?", so it misses a
+//!   pedestrian the driver yields to before any collision course exists and cannot tell a cause
+//!   from a bystander on a similar trajectory.
+//!
+//! Common rules (why they are shaped so): a window is judged at its last frame, the moment the
+//! paper's windows are about, so only tracks with a box in `window.end_frame` are candidates;
+//! `scores` lists every candidate in track-id order with a score in `[0, 1]`, higher = more
+//! likely the cause; `predicted` is the top score (the lowest track id on a tie, so results are
+//! reproducible), or `None` when there is no candidate or — for TTC — nothing conflicts.
+//! `factual_p_go` is `None`: baselines have no model of the driver. Each baseline has a
+//! `fn(&Clip, WindowRef) -> WindowResult` form with default parameters, for the evaluation
+//! table's list, and a parameterised form.
+
+use causeway_core::{Clip, Frame, Track, TrackId, TrackScore, WindowRef, WindowResult};
+
+pub mod random;
+pub mod range;
+pub mod ttc;
+
+pub use random::{random, random_seeded};
+pub use range::range;
+pub use ttc::{TtcParams, ttc, ttc_with};
+
+#[cfg(test)]
+mod test_clips;
+
+/// Tracks with a box in the window's last frame, in track-id order.
+pub(crate) fn candidates(clip: &Clip, window: WindowRef) -> Vec<&Track> {
+    let mut tracks: Vec<&Track> = clip
+        .tracks
+        .iter()
+        .filter(|t| t.boxes.iter().any(|b| b.frame == window.end_frame))
+        .collect();
+    tracks.sort_by_key(|t| t.id);
+    tracks
+}
+
+/// The frame with this index, if the clip has it.
+pub(crate) fn frame(clip: &Clip, index: u32) -> Option<&Frame> {
+    clip.frames.iter().find(|f| f.index == index)
+}
+
+/// Frames of the window that the clip has (a window reaching before frame 0 is cut there).
+pub(crate) fn window_frames(clip: &Clip, window: WindowRef) -> impl Iterator<Item = &Frame> {
+    let start = (u64::from(window.end_frame) + 1).saturating_sub(u64::from(window.len));
+    clip.frames
+        .iter()
+        .filter(move |f| u64::from(f.index) >= start && f.index <= window.end_frame)
+}
+
+/// Builds the result: scores clamped to `[0, 1]` (NaN becomes 0), `predicted` the top score
+/// (the lowest track id on a tie); with `predict_zero` false, a top score of 0 predicts nothing.
+pub(crate) fn result(
+    clip: &Clip,
+    window: WindowRef,
+    scores: Vec<(TrackId, f32)>,
+    predict_zero: bool,
+) -> WindowResult {
+    let mut scores: Vec<TrackScore> = scores
+        .into_iter()
+        .map(|(track, s)| TrackScore {
+            track,
+            p_go_removed: if s.is_nan() { 0.0 } else { s.clamp(0.0, 1.0) },
+        })
+        .collect();
+    scores.sort_by_key(|s| s.track);
+    let mut best: Option<&TrackScore> = None;
+    for s in &scores {
+        if best.is_none_or(|b| s.p_go_removed > b.p_go_removed) {
+            best = Some(s);
+        }
+    }
+    let predicted = best
+        .filter(|b| predict_zero || b.p_go_removed > 0.0)
+        .map(|b| b.track);
+    WindowResult {
+        clip: clip.id.clone(),
+        window,
+        factual_p_go: None,
+        scores,
+        predicted,
+    }
+}
