@@ -1,8 +1,67 @@
-//! `causeway simulate` (owned by the simulator work; placeholder).
+//! `causeway simulate`: render a synthetic data set with counterfactual ground truth
+//! (see the `causeway_sim` crate docs for how labels are made).
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use causeway_sim::{GenerateOptions, SimConfig};
 
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Output directory (created; must be empty or missing).
+    #[arg(long, required_unless_present_any = ["print_config", "bench"])]
+    pub out: Option<PathBuf>,
+    /// Number of clips.
+    #[arg(long, default_value_t = 100)]
+    pub clips: usize,
+    /// Seed: the same seed and config give byte-identical output.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Simulator configuration (TOML); see --print-config for every field.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Also write a contact sheet per clip to DIR/preview/<id>.png.
+    #[arg(long)]
+    pub preview: bool,
+    /// Also write noisy detections (no track ids) to clips/<id>/detections.json.
+    #[arg(long)]
+    pub detections: bool,
+    /// Print the default configuration, with comments, and exit.
+    #[arg(long)]
+    pub print_config: bool,
+    /// Measure frames/s on one core (simulate + render + encode, nothing written) and exit.
+    #[arg(long)]
+    pub bench: bool,
+}
 
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("simulate is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.print_config {
+        print!("{}", causeway_sim::DEFAULT_CONFIG_TOML);
+        return Ok(());
+    }
+    let config = match &args.config {
+        Some(path) => SimConfig::from_file(path)?,
+        None => SimConfig::default(),
+    };
+    if args.bench {
+        let clips = args.clips.clamp(1, 10_000);
+        let (frames, seconds) = causeway_sim::bench(clips, args.seed, &config)?;
+        let fps = frames as f64 / seconds.max(1e-9);
+        println!(
+            "bench: {frames} frames in {seconds:.2} s on 1 core = {fps:.1} frames/s per core ({}x{}, simulate+render+encode)",
+            config.camera.width, config.camera.height
+        );
+        return Ok(());
+    }
+    let out = args.out.context("--out is required")?;
+    let opts = GenerateOptions {
+        preview: args.preview,
+        detections: args.detections,
+        progress: std::io::stderr().is_terminal(),
+    };
+    let summary = causeway_sim::generate(&out, args.clips, args.seed, &config, opts)
+        .with_context(|| format!("simulate into {}", out.display()))?;
+    println!("simulate: {summary}");
+    Ok(())
 }

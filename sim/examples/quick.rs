@@ -1,0 +1,24 @@
+//! Development helper: `cargo run --release -p causeway-sim --example quick -- OUT CLIPS SEED [preview]`
+//! generates a data set without the server crate (the CLI is `causeway simulate`).
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let out = args.get(1).map_or("sim-out", String::as_str);
+    let clips: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(20);
+    let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let preview = args.iter().any(|a| a == "preview");
+    let opts = causeway_sim::GenerateOptions {
+        preview,
+        detections: true,
+        progress: false,
+    };
+    let summary = causeway_sim::generate(
+        std::path::Path::new(out),
+        clips,
+        seed,
+        &causeway_sim::SimConfig::default(),
+        opts,
+    )?;
+    println!("{summary}");
+    Ok(())
+}

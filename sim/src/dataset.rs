@@ -1,0 +1,274 @@
+//! Writing a whole data set in the `causeway_core::io` layout: scenario assignment, splits,
+//! parallel clip generation, the manifest.
+//!
+//! Scenario counts are the largest-remainder split of the clip count by the configured
+//! weights, shuffled over clip indices with the seed; splits are 70/15/15 within each
+//! scenario (stratified), by the order of its clips. Both depend only on (seed, config,
+//! clip count), so the data set is reproducible byte for byte and clips can be generated in
+//! any order.
+
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Context;
+use causeway_core::{
+    DatasetManifest, FORMAT_NAME, FORMAT_VERSION, Generator, ImageSize, Scenario, Splits,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::seq::SliceRandom;
+use rayon::prelude::*;
+
+use crate::camera::CameraModel;
+use crate::clip::{self, ClipOptions};
+use crate::config::SimConfig;
+
+/// Options of [`generate`] besides seed, count and config.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct GenerateOptions {
+    pub preview: bool,
+    pub detections: bool,
+    /// Show a progress bar on stderr (it hides itself when stderr is not a terminal).
+    pub progress: bool,
+}
+
+/// What [`generate`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    pub clips: usize,
+    pub frames: usize,
+    pub stop_frames: usize,
+    pub per_scenario: BTreeMap<Scenario, usize>,
+    /// Proposals redrawn because their simulated labels disagreed with the intent.
+    pub redraws: u32,
+    pub seconds: f64,
+}
+
+impl std::fmt::Display for Summary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let per: Vec<String> = self
+            .per_scenario
+            .iter()
+            .map(|(s, n)| format!("{}={n}", s.as_str()))
+            .collect();
+        write!(
+            f,
+            "{} clips ({}), {} frames ({} stop), {} redraws, {:.1} s",
+            self.clips,
+            per.join(" "),
+            self.frames,
+            self.stop_frames,
+            self.redraws,
+            self.seconds
+        )
+    }
+}
+
+/// The scenario of every clip index.
+pub fn assign_scenarios(clips: usize, seed: u64, config: &SimConfig) -> Vec<Scenario> {
+    let weights: Vec<f64> = Scenario::ALL
+        .iter()
+        .map(|s| config.scenario_mix.weight(*s))
+        .collect();
+    let total: f64 = weights.iter().sum();
+    let exact: Vec<f64> = weights.iter().map(|w| w / total * clips as f64).collect();
+    let mut counts: Vec<usize> = exact.iter().map(|e| e.floor() as usize).collect();
+    let mut order: Vec<usize> = (0..weights.len()).collect();
+    // Largest remainder first; ties by scenario order (stable sort).
+    order.sort_by(|&a, &b| (exact[b] - exact[b].floor()).total_cmp(&(exact[a] - exact[a].floor())));
+    let mut left = clips - counts.iter().sum::<usize>();
+    for &i in &order {
+        if left == 0 {
+            break;
+        }
+        if weights[i] > 0.0 {
+            counts[i] += 1;
+            left -= 1;
+        }
+    }
+    let mut list: Vec<Scenario> = Scenario::ALL
+        .iter()
+        .zip(&counts)
+        .flat_map(|(s, &n)| std::iter::repeat_n(*s, n))
+        .collect();
+    list.shuffle(&mut clip::clip_rng(seed, 0, 2));
+    list
+}
+
+/// 70/15/15 per scenario; with at least 3 clips of a scenario every split gets one.
+pub fn split(scenarios: &[Scenario]) -> Splits {
+    let mut splits = Splits::default();
+    for s in Scenario::ALL {
+        let idx: Vec<usize> = (0..scenarios.len())
+            .filter(|&i| scenarios[i] == s)
+            .collect();
+        let n = idx.len();
+        let (n_val, n_test) = if n >= 3 {
+            (
+                ((n as f64) * 0.15).round().max(1.0) as usize,
+                ((n as f64) * 0.15).round().max(1.0) as usize,
+            )
+        } else {
+            (0, 0)
+        };
+        let n_train = n - n_val - n_test;
+        for (j, &i) in idx.iter().enumerate() {
+            let id = clip::clip_id(i);
+            if j < n_train {
+                splits.train.push(id);
+            } else if j < n_train + n_val {
+                splits.val.push(id);
+            } else {
+                splits.test.push(id);
+            }
+        }
+    }
+    splits.train.sort();
+    splits.val.sort();
+    splits.test.sort();
+    splits
+}
+
+pub fn manifest(
+    clips: usize,
+    seed: u64,
+    config: &SimConfig,
+    scenarios: &[Scenario],
+) -> DatasetManifest {
+    let _ = clips;
+    DatasetManifest {
+        format: FORMAT_NAME.to_string(),
+        version: FORMAT_VERSION,
+        name: format!("causeway-sim-seed{seed}"),
+        fps: config.clip.fps,
+        image: ImageSize {
+            width: config.camera.width,
+            height: config.camera.height,
+        },
+        camera: CameraModel::from_config(&config.camera).contract(),
+        splits: split(scenarios),
+        generator: Some(Generator {
+            name: "causeway-sim".to_string(),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            seed,
+            config: config.to_json(),
+        }),
+    }
+}
+
+/// Generates `clips` clips into `out` (created if missing; it must not already hold files,
+/// so two data sets can never mix).
+pub fn generate(
+    out: &Path,
+    clips: usize,
+    seed: u64,
+    config: &SimConfig,
+    opts: GenerateOptions,
+) -> anyhow::Result<Summary> {
+    config.check()?;
+    anyhow::ensure!(clips > 0, "--clips must be at least 1");
+    anyhow::ensure!(
+        clips <= 99_999,
+        "--clips must be at most 99999 (clip ids have 5 digits)"
+    );
+    if out.exists() {
+        let mut entries = fs::read_dir(out)
+            .with_context(|| format!("{}: cannot read directory", out.display()))?;
+        anyhow::ensure!(
+            entries.next().is_none(),
+            "{}: output directory is not empty (choose a new one or remove it)",
+            out.display()
+        );
+    }
+    fs::create_dir_all(out)
+        .with_context(|| format!("{}: cannot create directory", out.display()))?;
+    let started = Instant::now();
+    let scenarios = assign_scenarios(clips, seed, config);
+    let bar = if opts.progress {
+        ProgressBar::new(clips as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} clips {elapsed_precise} eta {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let clip_opts = ClipOptions {
+        detections: opts.detections,
+        preview: opts.preview,
+    };
+    let results: Vec<anyhow::Result<(usize, usize, u32)>> = (0..clips)
+        .into_par_iter()
+        .map(|i| {
+            let output = clip::generate_clip(config, seed, i, scenarios[i], clip_opts)?;
+            let written = write_clip(out, &output)?;
+            bar.inc(1);
+            Ok(written)
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut summary = Summary {
+        clips,
+        frames: 0,
+        stop_frames: 0,
+        per_scenario: BTreeMap::new(),
+        redraws: 0,
+        seconds: 0.0,
+    };
+    for (r, s) in results.into_iter().zip(&scenarios) {
+        let (frames, stops, attempts) = r?;
+        summary.frames += frames;
+        summary.stop_frames += stops;
+        summary.redraws += attempts - 1;
+        *summary.per_scenario.entry(*s).or_default() += 1;
+    }
+    let manifest = manifest(clips, seed, config, &scenarios);
+    causeway_core::io::write_manifest(out, &manifest)
+        .with_context(|| format!("{}: cannot write manifest", out.display()))?;
+    summary.seconds = started.elapsed().as_secs_f64();
+    Ok(summary)
+}
+
+fn write_clip(out: &Path, output: &clip::ClipOutput) -> anyhow::Result<(usize, usize, u32)> {
+    let clip = &output.clip;
+    let dir = causeway_core::io::clip_dir(out, &clip.id);
+    fs::create_dir_all(dir.join(causeway_core::io::FRAMES_DIR))
+        .with_context(|| format!("{}: cannot create", dir.display()))?;
+    for (frame, jpeg) in clip.frames.iter().zip(&output.jpegs) {
+        let path = dir.join(&frame.image);
+        fs::write(&path, jpeg).with_context(|| format!("{}: cannot write", path.display()))?;
+    }
+    causeway_core::io::write_clip(out, clip)
+        .with_context(|| format!("{}: cannot write clip", dir.display()))?;
+    if let Some(d) = &output.detections {
+        causeway_core::io::write_detections(out, &clip.id, d)
+            .with_context(|| format!("{}: cannot write detections", dir.display()))?;
+    }
+    if let Some(png) = &output.preview_png {
+        let pdir = out.join("preview");
+        fs::create_dir_all(&pdir).with_context(|| format!("{}: cannot create", pdir.display()))?;
+        let path = pdir.join(format!("{}.png", clip.id));
+        fs::write(&path, png).with_context(|| format!("{}: cannot write", path.display()))?;
+    }
+    let stops = clip
+        .frames
+        .iter()
+        .filter(|f| f.behaviour == causeway_core::Behaviour::Stop)
+        .count();
+    Ok((clip.frames.len(), stops, output.attempts))
+}
+
+/// `--bench`: generates `clips` clips on the current thread without writing anything and
+/// returns (frames, seconds) — render + simulate + encode, per core.
+pub fn bench(clips: usize, seed: u64, config: &SimConfig) -> anyhow::Result<(usize, f64)> {
+    config.check()?;
+    let scenarios = assign_scenarios(clips, seed, config);
+    let started = Instant::now();
+    let mut frames = 0;
+    for (i, s) in scenarios.iter().enumerate() {
+        let out = clip::generate_clip(config, seed, i, *s, ClipOptions::default())?;
+        frames += out.jpegs.len();
+    }
+    Ok((frames, started.elapsed().as_secs_f64()))
+}

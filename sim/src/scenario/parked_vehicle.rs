@@ -1,0 +1,39 @@
+//! A vehicle stands double-parked in the ego's lane; the ego slows down and deviates around
+//! it through the (clear) oncoming lane.
+
+use rand::Rng;
+
+use crate::agents::{Kind, Motion, Role};
+use crate::scenario::Intent;
+use crate::scenario::common::{Builder, Distractors};
+
+pub(crate) fn build(b: &mut Builder) {
+    let t_arr = b.uniform(5.5, 7.5);
+    let midblock = None;
+    let world = b.make_world(None, midblock);
+    let kind = match b.rng.random_range(0..10) {
+        0..=5 => Kind::Car,
+        6..=8 => Kind::Suv,
+        _ => Kind::Bus,
+    };
+    let idx = b.add_vehicle(kind, Motion::stationary(0.0, 0.0, 0.0), Role::Cause);
+    let l = b.agents[idx].length;
+    let x = b.arrival(t_arr) + l / 2.0;
+    let y = b.road.ego_lane_y() - b.uniform(0.2, 1.1);
+    let heading = b.uniform(-0.06, 0.06);
+    b.agents[idx].trajectory = Motion::stationary(x, y, heading).sample(b.dt, b.steps);
+    b.agents[idx].hazard_lights = b.chance(0.6);
+    b.intent = Intent::Object(idx);
+    b.add_distractors(
+        &world,
+        &Distractors {
+            no_parking: vec![(x - l / 2.0 - 12.0, x + l / 2.0 + 10.0)],
+            oncoming_keep_clear: Some((
+                (x - l / 2.0 - 30.0, x + l / 2.0 + 15.0),
+                (t_arr - 4.0, t_arr + 5.0),
+            )),
+            ..Distractors::default()
+        },
+    );
+    b.world = Some(world);
+}
