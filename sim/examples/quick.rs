@@ -3,6 +3,15 @@
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
+    if args.get(1).map(String::as_str) == Some("validate") {
+        let dir = args.get(2).map_or("sim-out", String::as_str);
+        let report = causeway_core::validate::validate_dataset(std::path::Path::new(dir));
+        for p in report.problems.iter().take(30) {
+            println!("{p}");
+        }
+        println!("{}", report.summary());
+        return Ok(());
+    }
     let out = args.get(1).map_or("sim-out", String::as_str);
     let clips: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(20);
     let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
@@ -20,5 +29,10 @@ fn main() -> anyhow::Result<()> {
         opts,
     )?;
     println!("{summary}");
+    let report = causeway_core::validate::validate_dataset(std::path::Path::new(out));
+    for p in report.problems.iter().take(30) {
+        println!("{p}");
+    }
+    println!("validate: {}", report.summary());
     Ok(())
 }

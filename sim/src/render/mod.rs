@@ -74,6 +74,17 @@ fn to_color(c: Rgb, alpha: f32) -> Color {
     .unwrap_or(Color::BLACK)
 }
 
+fn polygon_area(pts: &[(f32, f32)]) -> f32 {
+    let n = pts.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (pts[i], pts[(i + 1) % n]);
+            a.0 * b.1 - b.0 * a.1
+        })
+        .sum::<f32>()
+        / 2.0
+}
+
 pub fn fill_shape(pixmap: &mut Pixmap, shape: &Shape) {
     let mut paint = Paint {
         anti_alias: true,
@@ -81,7 +92,8 @@ pub fn fill_shape(pixmap: &mut Pixmap, shape: &Shape) {
     };
     match shape {
         Shape::Poly { pts, colour, alpha } => {
-            if pts.len() < 3 {
+            // Degenerate (edge-on) faces: tiny-skia refuses them, and they cover nothing.
+            if pts.len() < 3 || polygon_area(pts).abs() < 0.02 {
                 return;
             }
             let mut pb = PathBuilder::with_capacity(pts.len() + 1, pts.len());
