@@ -69,7 +69,8 @@ pub(super) fn check(
         if name.starts_with('.') {
             continue;
         }
-        let is_dir = entry.file_type().map(|t| t.is_dir()).unwrap_or(false);
+        // Follows symbolic links: a linked clip directory is a clip directory.
+        let is_dir = entry.path().is_dir();
         let reason = if !is_dir {
             Some("is not a directory; clips/ holds only clip directories".to_owned())
         } else if let Err(err) = ClipId::parse(name.as_str()) {
