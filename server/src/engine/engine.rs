@@ -64,6 +64,16 @@ pub const ENGINE_VERSION: &str = concat!(
 pub struct Engine {
     pub(crate) model: Model,
     pub(crate) options: EngineOptions,
+    pub(crate) stats: EngineStats,
+}
+
+/// Work counters since the engine was loaded (or [`Engine::reset_stats`]): what reuse saves.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EngineStats {
+    /// Frames that went through the encoder (inside the monolithic graph or the split encoder).
+    pub frames_encoded: u64,
+    /// Removal sets that went through the temporal decoder (one row each).
+    pub rows_decoded: u64,
 }
 
 impl Engine {
@@ -81,6 +91,7 @@ impl Engine {
                 encoder_batch: options.encoder_batch.max(1),
                 ..options
             },
+            stats: EngineStats::default(),
         })
     }
 
@@ -95,6 +106,14 @@ impl Engine {
 
     pub fn options(&self) -> &EngineOptions {
         &self.options
+    }
+
+    pub fn stats(&self) -> EngineStats {
+        self.stats
+    }
+
+    pub fn reset_stats(&mut self) {
+        self.stats = EngineStats::default();
     }
 
     pub fn set_batching(&mut self, batching: Batching) {
@@ -312,6 +331,8 @@ impl Engine {
         let out = self
             .model
             .run_monolithic(1, objects.len(), &frames, &masks, &boxes, &valid)?;
+        self.stats.frames_encoded += u64::from(window.len);
+        self.stats.rows_decoded += 1;
         let weights = out.attention.unwrap_or_default();
         let attention = objects
             .tracks
@@ -385,6 +406,8 @@ impl Engine {
                 &boxes,
                 &valid,
             )?;
+            self.stats.frames_encoded += (group.len() * window.len as usize) as u64;
+            self.stats.rows_decoded += group.len() as u64;
             p.extend(out.logits);
         }
         Ok(p)

@@ -28,7 +28,9 @@ mod timeline;
 pub mod worker;
 
 pub use card::ModelCard;
-pub use engine::{Batching, ENGINE_VERSION, Engine, EngineOptions, WindowPasses, decide};
+pub use engine::{
+    Batching, ENGINE_VERSION, Engine, EngineOptions, EngineStats, WindowPasses, decide,
+};
 pub use error::EngineError;
 pub use model::{Model, SessionOptions};
 pub use preprocess::PreparedClip;

@@ -35,8 +35,6 @@ struct EncodedFrame {
 pub(crate) struct FrameCache {
     entries: HashMap<Key, Rc<EncodedFrame>>,
     dims: Option<(usize, usize, usize)>,
-    /// Frames encoded by the encoder graph (for measurements).
-    pub encoded: usize,
 }
 
 impl FrameCache {
@@ -100,6 +98,7 @@ impl Engine {
             let logits =
                 self.model
                     .run_decoder(size, objects.len(), dims, &maps, &ego, &boxes, &valid)?;
+            self.stats.rows_decoded += size as u64;
             p.extend(logits);
             next += size;
         }
@@ -142,7 +141,7 @@ impl Engine {
                 push_frame_input(clip, *frame, removed, operator, &mut frames, &mut masks);
             }
             let out = self.model.run_encoder(chunk.len(), &frames, &masks)?;
-            cache.encoded += chunk.len();
+            self.stats.frames_encoded += chunk.len() as u64;
             let dims = (out.channels, out.height, out.width);
             cache.dims = Some(dims);
             let map_len = dims.0 * dims.1 * dims.2;
