@@ -523,3 +523,55 @@ impl WindowPasses {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scores(p: &[(u32, f32)]) -> Vec<TrackScore> {
+        p.iter()
+            .map(|(t, p)| TrackScore {
+                track: TrackId(*t),
+                p_go_removed: *p,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_risk_object_is_the_removal_that_most_frees_the_ego() {
+        let s = scores(&[(2, 0.6), (7, 0.9), (4, 0.1)]);
+        assert_eq!(decide(0.2, &s, 0.5), Some(TrackId(7)));
+    }
+
+    #[test]
+    fn a_window_already_predicted_go_has_no_risk_object() {
+        assert_eq!(decide(0.8, &scores(&[(1, 0.99)]), 0.5), None);
+    }
+
+    #[test]
+    fn no_risk_object_when_no_single_removal_reaches_go() {
+        assert_eq!(decide(0.1, &scores(&[(1, 0.4), (2, 0.5)]), 0.5), None);
+        assert_eq!(decide(0.1, &[], 0.5), None);
+    }
+
+    #[test]
+    fn ties_go_to_the_lower_track_id_and_nan_never_wins() {
+        assert_eq!(
+            decide(0.1, &scores(&[(9, 0.8), (3, 0.8)]), 0.5),
+            Some(TrackId(3))
+        );
+        assert_eq!(
+            decide(0.1, &scores(&[(1, f32::NAN), (5, 0.7)]), 0.5),
+            Some(TrackId(5))
+        );
+    }
+
+    #[test]
+    fn p_go_is_the_softmax_of_the_go_logit() {
+        assert!((p_go_of(&[0.0, 0.0]) - 0.5).abs() < 1e-7);
+        let [go, stop] = [2.0f32, -1.0];
+        let want = go.exp() / (go.exp() + stop.exp());
+        assert!((p_go_of(&[go, stop]) - want).abs() < 1e-6);
+        assert_eq!(p_go_of(&[-200.0, 200.0]), 0.0, "stable at extreme logits");
+    }
+}

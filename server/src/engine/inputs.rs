@@ -165,3 +165,167 @@ pub(crate) fn edit_feature_map(
     }
     changed
 }
+
+#[cfg(test)]
+mod tests {
+    use causeway_core::{
+        Behaviour, Category, Cause, Clip, ClipId, EgoState, Frame, ImageSize, Scenario, Track,
+        TrackBox,
+    };
+
+    use super::*;
+    use crate::engine::card::ModelCard;
+
+    fn card() -> ModelCard {
+        serde_json::from_value(serde_json::json!({
+            "name": "unit", "input": {"width": 8, "height": 4}, "window": {"frames": 3, "fps": 3.0},
+            "normalisation": {"scale": 0.00392156862745098, "mean": [0.5, 0.5, 0.5], "std": [0.25, 0.25, 0.25]},
+            "class_order": ["go", "stop"], "feature_stride": 2, "feature_channels": 1,
+            "graphs": {"monolithic": {"file": "unit.onnx", "sha256": "0".repeat(64)}}
+        }))
+        .expect("card")
+    }
+
+    /// Track 1 in frames 0 and 2 (lost in 1), covering columns 2..4 and rows 1..3 at 8×4.
+    fn clip() -> PreparedClip {
+        let frame = |i: u32| Frame {
+            index: i,
+            timestamp_s: f64::from(i),
+            image: format!("frames/{i}.png"),
+            ego: EgoState {
+                speed_mps: 0.0,
+                yaw_rate_rps: 0.0,
+                x_m: 0.0,
+                y_m: 0.0,
+                heading_rad: 0.0,
+            },
+            behaviour: Behaviour::Stop,
+            bev: Vec::new(),
+        };
+        let bbox = |f: u32, x1: f32| TrackBox {
+            frame: f,
+            bbox: [x1, 2.0, x1 + 4.0, 6.0],
+            visibility: 1.0,
+        };
+        let clip = Clip {
+            id: ClipId::parse("unit").expect("id"),
+            scenario: Scenario::ParkedVehicle,
+            cause: Cause::Object,
+            labelled_window: None,
+            risk_objects: vec![TrackId(1)],
+            frames: (0..3).map(frame).collect(),
+            tracks: vec![Track {
+                id: TrackId(1),
+                category: Category::Vehicle,
+                boxes: vec![bbox(0, 4.0), bbox(2, 8.0)],
+            }],
+            counterfactuals: Vec::new(),
+        };
+        // White frames at 16×8: after normalisation every pixel is (1 - 0.5) / 0.25 = 2.
+        let images = (0..3)
+            .map(|_| {
+                image::DynamicImage::ImageRgb8(image::RgbImage::from_pixel(
+                    16,
+                    8,
+                    image::Rgb([255, 255, 255]),
+                ))
+            })
+            .collect();
+        PreparedClip::from_images(
+            clip,
+            ImageSize {
+                width: 16,
+                height: 8,
+            },
+            images,
+            &card(),
+        )
+        .expect("clip")
+    }
+
+    const WINDOW: WindowRef = WindowRef {
+        end_frame: 2,
+        len: 3,
+    };
+
+    #[test]
+    fn a_lost_track_borrows_the_nearest_box_later_frame_first() {
+        let clip = clip();
+        assert_eq!(
+            window_box(&clip, TrackId(1), WINDOW, 0),
+            Some(([2.0, 1.0, 4.0, 3.0], 0))
+        );
+        assert_eq!(
+            window_box(&clip, TrackId(1), WINDOW, 1),
+            Some(([4.0, 1.0, 6.0, 3.0], 2))
+        );
+        let objects = WindowObjects::new(&clip, WINDOW);
+        assert_eq!(objects.tracks, vec![TrackId(1)]);
+        assert_eq!(objects.boxes[4..8], [4.0, 1.0, 6.0, 3.0]);
+    }
+
+    fn frame_input(operator: Operator) -> (Vec<f32>, Vec<f32>) {
+        let clip = clip();
+        let removed = frame_removals(&clip, WINDOW, 0, &RemovalSet::single(TrackId(1)));
+        let (mut frames, mut masks) = (Vec::new(), Vec::new());
+        push_frame_input(&clip, 0, &removed, operator, &mut frames, &mut masks);
+        (frames, masks)
+    }
+
+    fn inside(i: usize) -> bool {
+        let (x, y) = (i % 8, (i / 8) % 4);
+        (2..4).contains(&x) && (1..3).contains(&y)
+    }
+
+    #[test]
+    fn conv_mask_zeroes_the_mask_under_the_box_and_leaves_the_pixels() {
+        let (frames, masks) = frame_input(Operator::ConvMask);
+        assert!(frames.iter().all(|v| (*v - 2.0).abs() < 1e-6));
+        for (i, m) in masks.iter().enumerate() {
+            assert_eq!(*m, if inside(i) { 0.0 } else { 1.0 }, "mask pixel {i}");
+        }
+    }
+
+    #[test]
+    fn rgb_mask_sets_the_box_to_zero_after_normalisation_and_keeps_the_mask() {
+        let (frames, masks) = frame_input(Operator::RgbMask);
+        assert!(masks.iter().all(|m| *m == 1.0));
+        for (i, v) in frames.iter().enumerate() {
+            let want = if inside(i % 32) { 0.0 } else { 2.0 };
+            assert!(
+                (v - want).abs() < 1e-6,
+                "channel {} pixel {}: {v}",
+                i / 32,
+                i % 32
+            );
+        }
+    }
+
+    #[test]
+    fn the_feature_operator_zeroes_covered_cells_and_recomputes_the_ego_mean() {
+        let clip = clip();
+        let removed = frame_removals(&clip, WINDOW, 1, &RemovalSet::single(TrackId(1)));
+        // The borrowed box 4..6 × 1..3 covers cells 2..3 × 0..2 of a 4×2 grid at stride 2.
+        let mut map = vec![1.0; 8];
+        let mut ego = vec![1.0];
+        assert!(edit_feature_map(
+            &clip,
+            &removed,
+            2.0,
+            (1, 2, 4),
+            &mut map,
+            &mut ego
+        ));
+        assert_eq!(map, [1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0]);
+        assert_eq!(ego, [0.75]);
+        let mut untouched = vec![1.0; 8];
+        assert!(!edit_feature_map(
+            &clip,
+            &[],
+            2.0,
+            (1, 2, 4),
+            &mut untouched,
+            &mut ego
+        ));
+    }
+}
