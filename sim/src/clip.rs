@@ -253,26 +253,28 @@ pub fn try_accept(
         scenes.push(scene);
         let _ = f;
     }
-    let causes: Vec<usize> = match &spec.intent {
-        Intent::Object(i) => vec![*i],
-        Intent::Group(g) => g.clone(),
-        _ => Vec::new(),
-    };
     if let Some(w) = window {
         let frames: Vec<usize> = (w.start as usize..=w.end as usize).collect();
-        for &c in &causes {
-            let seen = frames
+        let seen_in = |c: usize, frames: &[usize]| {
+            frames
                 .iter()
                 .filter(|&&f| views[f].iter().any(|v| v.agent == c && present(v)))
-                .count();
-            let needed = if matches!(spec.intent, Intent::Group(_)) {
-                1
-            } else {
-                frames.len().div_ceil(2).max(2)
-            };
-            if seen < needed {
-                return Err("a cause is not visible enough in the labelled window");
+                .count()
+        };
+        let visible = match &spec.intent {
+            // A single cause must be seen in at least half the window.
+            Intent::Object(c) => seen_in(*c, &frames) >= frames.len().div_ceil(2).max(2),
+            // Group members hide each other: every member must be a track, at least two must
+            // be seen in the window.
+            Intent::Group(g) => {
+                let all: Vec<usize> = (0..n).collect();
+                g.iter().all(|&c| seen_in(c, &all) > 0)
+                    && g.iter().filter(|&&c| seen_in(c, &frames) > 0).count() >= 2
             }
+            _ => true,
+        };
+        if !visible {
+            return Err("a cause is not visible enough in the labelled window");
         }
     }
     Ok(Accepted {

@@ -5,9 +5,12 @@
 //! sign). A static vehicle blocking the lane is passed by deviating laterally when the
 //! adjacent lane is clear, at reduced speed.
 //!
-//! The per-step behaviour label comes from the planner's own state, so it is exact: `stop`
-//! when a constraint takes at least `reaction_threshold` off the free-road acceleration, when
-//! the ego stands still held by a constraint, or while it deviates; `go` otherwise. The
+//! The per-step behaviour label comes from the planner's own state, so it is exact. The ego
+//! *starts* to react (`stop`) when a constraint makes it brake (deceleration ≥
+//! `reaction_threshold`), holds it standing, or makes it deviate; it *stays* in `stop` while a
+//! constraint still takes at least `reaction_threshold` off its free-road acceleration (so the
+//! gentle end of a braking manoeuvre is not mislabelled `go`). Plain car following at a steady
+//! speed is `go`. The
 //! planner also records which agents ever produced a constraint: removing an agent that never
 //! did cannot change the ego's run, which makes most counterfactuals free.
 
@@ -29,6 +32,9 @@ const LATERAL_SPEED: f64 = 1.0;
 const STOP_SIGN_DWELL_S: f64 = 1.0;
 /// The planner ignores traffic control beyond this distance.
 const CONTROL_RANGE_M: f64 = 80.0;
+/// Traffic control is heeded from the comfortable stopping distance plus this margin, metres
+/// (a driver brakes for a red light when it is time to, not 80 m early).
+const CONTROL_MARGIN_M: f64 = 15.0;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EgoParams {
@@ -103,6 +109,7 @@ pub fn simulate(
     let mut heading = 0.0;
     let mut stood_at_sign_s = 0.0;
     let mut sign_done = false;
+    let mut was_reacting = false;
     let mut influencers = vec![false; agents.len()];
     let mut out = Vec::with_capacity(steps);
 
@@ -224,7 +231,9 @@ pub fn simulate(
         // Traffic control at the stop line.
         if let Some(sl) = stop_line {
             let dist = sl - front;
-            if dist > -0.5 && dist < CONTROL_RANGE_M {
+            let heed = (v * v / (2.0 * p.comfortable_decel) + v * p.time_gap + CONTROL_MARGIN_M)
+                .min(CONTROL_RANGE_M);
+            if dist > -0.5 && dist < heed {
                 let must_stop = match world.control() {
                     Control::None => false,
                     Control::Light(timing) => match timing.state(t) {
@@ -269,7 +278,11 @@ pub fn simulate(
         let accel = accel.clamp(-MAX_BRAKE, p.max_accel);
         let held = v < 0.3 && binding != Binding::Free && accel < a_free - 0.05;
         let deviating = deviating_for.is_some() || d.abs() > 0.15;
-        let reacting = accel <= a_free - p.reaction_threshold || held || deviating;
+        let constrained = binding != Binding::Free;
+        let starts = constrained && accel <= -p.reaction_threshold;
+        let continues = was_reacting && constrained && accel <= a_free - p.reaction_threshold;
+        let reacting = starts || continues || held || deviating;
+        was_reacting = reacting;
         let binding = if binding == Binding::Free && deviating {
             deviating_for.map_or(Binding::Free, Binding::Agent)
         } else {

@@ -166,7 +166,18 @@ pub fn contact_sheet(
             );
         }
     }
-    draw_bev(&mut sheet, grid_w as f32, 0.0, bev as f32, clip, acc);
+    // The panel is drawn on its own pixmap so nothing spills over the frames.
+    let mut panel =
+        Pixmap::new(bev, bev).ok_or_else(|| anyhow::anyhow!("preview panel size is invalid"))?;
+    draw_bev(&mut panel, 0.0, 0.0, bev as f32, clip, acc);
+    sheet.draw_pixmap(
+        (grid_w) as i32,
+        0,
+        panel.as_ref(),
+        &PixmapPaint::default(),
+        Transform::identity(),
+        None,
+    );
     Ok(sheet.encode_png()?)
 }
 

@@ -17,10 +17,12 @@ pub(crate) fn build(b: &mut Builder) {
     let idx = b.add_vehicle(kind, Motion::stationary(0.0, 0.0, 0.0), Role::Cause);
     let l = b.agents[idx].length;
     let v0 = b.v0();
-    let gap = b.uniform(32.0, 50.0).max(2.2 * v0 * b.ego.time_gap);
-    let speed = v0 + b.uniform(0.5, 2.5);
+    // Far enough that following it is not yet braking (IDM's desired gap is s0 + v·T).
+    let desired_gap = b.ego.min_gap + v0 * b.ego.time_gap;
+    let gap = b.uniform(25.0, 40.0).max(1.8 * desired_gap);
+    let speed = v0 + b.uniform(0.5, 1.5);
     let brake_at = b.uniform(2.0, 4.0);
-    let decel = b.uniform(2.0, 3.5);
+    let decel = b.uniform(2.5, 4.0);
     let final_speed = if b.chance(0.6) {
         0.0
     } else {

@@ -30,7 +30,7 @@ pub(crate) fn build(b: &mut Builder) {
             no_parking: vec![(x - l / 2.0 - 12.0, x + l / 2.0 + 10.0)],
             oncoming_keep_clear: Some((
                 (x - l / 2.0 - 30.0, x + l / 2.0 + 15.0),
-                (t_arr - 4.0, t_arr + 5.0),
+                (t_arr - 4.0, t_arr + 9.0),
             )),
             ..Distractors::default()
         },

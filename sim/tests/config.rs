@@ -1,0 +1,45 @@
+//! The printed default configuration is the default, and bad values are refused by name.
+
+use causeway_sim::{DEFAULT_CONFIG_TOML, SimConfig};
+
+#[test]
+fn the_printed_default_config_reads_back_as_the_default() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("sim.toml");
+    std::fs::write(&path, DEFAULT_CONFIG_TOML).expect("write config");
+    let read = SimConfig::from_file(&path).expect("the default parses");
+    assert_eq!(read, SimConfig::default());
+}
+
+#[test]
+fn a_partial_config_keeps_the_other_defaults() {
+    let cfg = SimConfig::from_toml("[camera]\nhfov_deg = 70.0\n[lighting]\nbrightness_max = 0.7\n")
+        .expect("parses");
+    assert_eq!(cfg.camera.hfov_deg, 70.0);
+    assert_eq!(cfg.lighting.brightness_max, 0.7);
+    assert_eq!(cfg.camera.width, SimConfig::default().camera.width);
+}
+
+#[test]
+fn bad_values_and_unknown_fields_are_refused_by_name() {
+    let err = SimConfig::from_toml("[camera]\nhfov_deg = 300.0\n").expect_err("300° is refused");
+    assert!(format!("{err:#}").contains("camera.hfov_deg"), "{err:#}");
+    let err = SimConfig::from_toml("[camera]\nfov = 90.0\n").expect_err("unknown field is refused");
+    assert!(format!("{err:#}").contains("fov"), "{err:#}");
+    let err = SimConfig::from_toml("[appearance.vehicle_colours]\nmauve = 1.0\n")
+        .expect_err("unknown colour");
+    assert!(format!("{err:#}").contains("mauve"), "{err:#}");
+}
+
+#[test]
+fn the_manifest_records_the_full_config() {
+    let cfg = SimConfig::default();
+    let m = causeway_sim::dataset::manifest(1, 9, &cfg, &[causeway_core::Scenario::Go]);
+    let g = m
+        .generator
+        .expect("simulated data sets name their generator");
+    assert_eq!(g.name, "causeway-sim");
+    assert_eq!(g.seed, 9);
+    let back: SimConfig = serde_json::from_value(g.config).expect("the JSON config reads back");
+    assert_eq!(back, cfg);
+}

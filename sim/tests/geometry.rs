@@ -1,0 +1,214 @@
+//! Boxes, projection, occlusion and the near plane.
+
+mod common;
+
+use causeway_core::{Scenario, TrackId};
+use causeway_sim::agents::{Agent, Kind, Motion, Role};
+use causeway_sim::camera::{CameraModel, MountPose};
+use causeway_sim::clip::simulate_clip;
+use causeway_sim::occlusion::agent_views;
+use causeway_sim::render::{Lighting, build_scene};
+use causeway_sim::world::{RoadLayout, World};
+
+fn empty_world() -> World {
+    World {
+        road: RoadLayout {
+            lane_w: 3.5,
+            parking_w: 2.2,
+            sidewalk_w: 2.0,
+        },
+        intersection: None,
+        crosswalks: Vec::new(),
+        buildings: Vec::new(),
+        trees: Vec::new(),
+        asphalt: [0.3; 3],
+        sidewalk: [0.5; 3],
+        verge: [0.4; 3],
+        road_x: (-50.0, 300.0),
+    }
+}
+
+fn lighting() -> Lighting {
+    Lighting {
+        brightness: 1.0,
+        tint: [1.0; 3],
+        sun: [0.0, 0.0, 1.0],
+        sky_top: [0.3, 0.5, 0.8],
+        sky_horizon: [0.8, 0.8, 0.9],
+        noise: 0.0,
+        noise_seed: 0,
+    }
+}
+
+fn car(id: u32, x: f64, y: f64, length: f64, width: f64, height: f64) -> Agent {
+    Agent {
+        id: TrackId(id),
+        kind: Kind::Car,
+        role: Role::Distractor,
+        length,
+        width,
+        height,
+        colour: [0.5; 3],
+        colour2: [0.1; 3],
+        skin: [0.8; 3],
+        gait_phase: 0.0,
+        hazard_lights: false,
+        trajectory: Motion::stationary(x, y, 0.0).sample(0.05, 10),
+    }
+}
+
+#[test]
+fn every_box_lies_inside_the_image() {
+    let cfg = common::small_config();
+    let (w, h) = (cfg.camera.width as f32, cfg.camera.height as f32);
+    for (i, scenario) in Scenario::ALL.into_iter().enumerate() {
+        let out = causeway_sim::clip::generate_clip(&cfg, 21, i, scenario, Default::default())
+            .expect("clip");
+        for t in &out.clip.tracks {
+            for b in &t.boxes {
+                let [x1, y1, x2, y2] = b.bbox;
+                assert!(
+                    0.0 <= x1 && x1 < x2 && x2 <= w && 0.0 <= y1 && y1 < y2 && y2 <= h,
+                    "box {:?} of track {}",
+                    b.bbox,
+                    t.id
+                );
+                assert!((0.0..=1.0).contains(&b.visibility));
+                assert!(
+                    b.visibility >= 0.25 && y2 - y1 >= 4.0,
+                    "present boxes are visible and big enough"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_visible_objects_box_centre_is_the_projection_of_its_centre() {
+    let cfg = common::small_config();
+    let cam = CameraModel::from_config(&cfg.camera);
+    for (i, scenario) in Scenario::ALL.into_iter().enumerate() {
+        let (acc, _) = simulate_clip(&cfg, 22, i, scenario).expect("clip");
+        let mut checked = 0;
+        for (f, views) in acc.views.iter().enumerate() {
+            let k = acc.frame_steps[f];
+            let s = acc.run.steps[k];
+            let pose = MountPose {
+                x: s.x,
+                y: s.y,
+                heading: s.heading,
+            };
+            for v in views {
+                let [x1, y1, x2, y2] = v.bbox;
+                let inside = x1 > 1.0
+                    && y1 > 1.0
+                    && x2 < cam.width as f32 - 1.0
+                    && y2 < cam.height as f32 - 1.0;
+                if !inside || y2 - y1 < 6.0 {
+                    continue;
+                }
+                let a = &acc.spec.agents[v.agent];
+                let p = a.trajectory.at(k);
+                let c = cam.to_cam(pose, [p.x, p.y, a.height / 2.0]);
+                let (u, vv) = cam.project(c);
+                let (bw, bh) = ((x2 - x1) as f64, (y2 - y1) as f64);
+                let (cx, cy) = (((x1 + x2) / 2.0) as f64, ((y1 + y2) / 2.0) as f64);
+                assert!(
+                    (u - cx).abs() <= 0.2 * bw + 1.5,
+                    "x: projected {u:.1} vs box centre {cx:.1} (w {bw:.1})"
+                );
+                assert!(
+                    (vv - cy).abs() <= 0.2 * bh + 1.5,
+                    "y: projected {vv:.1} vs box centre {cy:.1} (h {bh:.1})"
+                );
+                checked += 1;
+            }
+        }
+        assert!(
+            checked > 0,
+            "{}: some boxes were checked",
+            scenario.as_str()
+        );
+    }
+}
+
+#[test]
+fn an_object_fully_behind_a_nearer_one_is_hidden() {
+    let cfg = common::small_config();
+    let cam = CameraModel::from_config(&cfg.camera);
+    let world = empty_world();
+    let lane_y = world.road.ego_lane_y();
+    // A van 12 m ahead in the ego lane, a small car 35 m ahead right behind it.
+    let agents = vec![
+        car(1, 12.0, lane_y, 5.0, 2.0, 2.2),
+        car(2, 35.0, lane_y, 4.2, 1.7, 1.4),
+    ];
+    let pose = MountPose {
+        x: 0.0,
+        y: lane_y,
+        heading: 0.0,
+    };
+    let scene = build_scene(&cam, pose, &world, &agents, 0, 0.0, &lighting());
+    let views = agent_views(&scene);
+    let near = views
+        .iter()
+        .find(|v| v.agent == 0)
+        .expect("near van in view");
+    let far = views
+        .iter()
+        .find(|v| v.agent == 1)
+        .expect("far car projects into the image");
+    assert!(
+        near.visibility > 0.95,
+        "nothing hides the near van: {}",
+        near.visibility
+    );
+    assert!(
+        far.visibility < 0.25,
+        "the far car is hidden: {}",
+        far.visibility
+    );
+    // Moved to the far curb, out of the van's shadow, the far car is fully visible again.
+    let far_curb = world.road.half_road() - 1.0;
+    let agents = vec![
+        car(1, 12.0, lane_y, 5.0, 2.0, 2.2),
+        car(2, 35.0, far_curb, 4.2, 1.7, 1.4),
+    ];
+    let scene = build_scene(&cam, pose, &world, &agents, 0, 0.0, &lighting());
+    let far = agent_views(&scene)
+        .into_iter()
+        .find(|v| v.agent == 1)
+        .expect("far car in view");
+    assert!(
+        far.visibility > 0.9,
+        "an unoccluded car is visible: {}",
+        far.visibility
+    );
+}
+
+#[test]
+fn objects_behind_the_camera_get_no_box() {
+    let cfg = common::small_config();
+    let cam = CameraModel::from_config(&cfg.camera);
+    let world = empty_world();
+    let lane_y = world.road.ego_lane_y();
+    let agents = vec![
+        car(1, -10.0, lane_y, 4.5, 1.8, 1.5),
+        car(2, 3.5, lane_y + 3.0, 4.5, 1.8, 1.5),
+    ];
+    let pose = MountPose {
+        x: 0.0,
+        y: lane_y,
+        heading: 0.0,
+    };
+    let scene = build_scene(&cam, pose, &world, &agents, 0, 0.0, &lighting());
+    let views = agent_views(&scene);
+    assert!(
+        views.iter().all(|v| v.agent != 0),
+        "a car behind the ego is not boxed"
+    );
+    // A car beside the camera, straddling the near plane, is clipped, not wrapped around.
+    if let Some(v) = views.iter().find(|v| v.agent == 1) {
+        assert!(v.bbox[0] >= 0.0 && v.bbox[2] <= cam.width as f32);
+    }
+}

@@ -1,0 +1,218 @@
+//! Every scenario produces its intended label and cause, and the counterfactual risk sets are
+//! right: checked by re-simulating the ego independently of the recorded counterfactuals.
+
+mod common;
+
+use causeway_core::{Behaviour, Cause, Scenario};
+use causeway_sim::clip::{Accepted, generate_clip, simulate_clip};
+use causeway_sim::ego;
+use causeway_sim::scenario::Intent;
+
+const CLIPS_PER_SCENARIO: usize = 4;
+
+fn behaviours_without(acc: &Accepted, removed: &[usize]) -> Vec<Behaviour> {
+    let mut mask = vec![false; acc.spec.agents.len()];
+    for &i in removed {
+        mask[i] = true;
+    }
+    let dt = 1.0 / (3.0 * 7.0);
+    let run = ego::simulate(
+        &acc.spec.world,
+        &acc.spec.agents,
+        &mask,
+        &acc.spec.ego,
+        dt,
+        acc.run.steps.len(),
+    );
+    acc.frame_steps
+        .iter()
+        .map(|&k| {
+            if run.steps[k].reacting {
+                Behaviour::Stop
+            } else {
+                Behaviour::Go
+            }
+        })
+        .collect()
+}
+
+fn stops_in_window(acc: &Accepted, b: &[Behaviour]) -> bool {
+    let w = acc.window.expect("stop clips have a window");
+    (w.start..=w.end).any(|f| b[f as usize] == Behaviour::Stop)
+}
+
+#[test]
+fn every_scenario_yields_its_intended_label_and_cause() {
+    let cfg = common::small_config();
+    for scenario in Scenario::ALL {
+        for i in 0..CLIPS_PER_SCENARIO {
+            let out =
+                generate_clip(&cfg, 11, i, scenario, Default::default()).expect("clip generates");
+            let clip = &out.clip;
+            assert_eq!(clip.scenario, scenario);
+            let stops = clip
+                .frames
+                .iter()
+                .filter(|f| f.behaviour == Behaviour::Stop)
+                .count();
+            match scenario {
+                Scenario::Go => {
+                    assert_eq!(clip.cause, Cause::None);
+                    assert_eq!(stops, 0, "go clips never stop");
+                    assert!(clip.labelled_window.is_none() && clip.risk_objects.is_empty());
+                }
+                Scenario::StopNoObject => {
+                    assert!(
+                        matches!(clip.cause, Cause::TrafficLight | Cause::StopSign),
+                        "{:?}",
+                        clip.cause
+                    );
+                    assert!(clip.risk_objects.is_empty());
+                }
+                Scenario::MultiCause => {
+                    assert_eq!(clip.cause, Cause::Object);
+                    assert!(clip.risk_objects.len() >= 2, "a group has several members");
+                }
+                _ => {
+                    assert_eq!(clip.cause, Cause::Object);
+                    assert_eq!(
+                        clip.risk_objects.len(),
+                        1,
+                        "{}: exactly one risk object",
+                        scenario.as_str()
+                    );
+                }
+            }
+            if scenario != Scenario::Go {
+                let w = clip
+                    .labelled_window
+                    .expect("stop clips have a labelled window");
+                assert!(w.start >= 1, "there are go frames before the change");
+                assert_eq!(clip.frames[w.start as usize - 1].behaviour, Behaviour::Go);
+                let stop_in_window = (w.start..=w.end)
+                    .filter(|&f| clip.frames[f as usize].behaviour == Behaviour::Stop)
+                    .count();
+                assert!(stop_in_window >= 3, "a T=3 stop window exists");
+                let seen = clip.risk_objects.iter().filter(|id| {
+                    let track = clip
+                        .tracks
+                        .iter()
+                        .find(|t| t.id == **id)
+                        .expect("risk objects are tracks");
+                    track.boxes.iter().any(|b| w.contains(b.frame))
+                });
+                assert!(
+                    seen.count() >= clip.risk_objects.len().min(2),
+                    "risk objects are visible in the window"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn removing_a_risk_object_frees_the_ego_and_removing_a_distractor_does_not() {
+    let cfg = common::small_config();
+    for scenario in [
+        Scenario::CrossingVehicle,
+        Scenario::CrossingPedestrian,
+        Scenario::ParkedVehicle,
+        Scenario::Congestion,
+    ] {
+        for i in 0..CLIPS_PER_SCENARIO {
+            let (acc, _) = simulate_clip(&cfg, 12, i, scenario).expect("clip simulates");
+            let Intent::Object(cause) = acc.spec.intent else {
+                panic!("single-cause scenario")
+            };
+            assert!(
+                !stops_in_window(&acc, &behaviours_without(&acc, &[cause])),
+                "{}: without the cause the ego goes",
+                scenario.as_str()
+            );
+            for other in (0..acc.spec.agents.len()).filter(|&j| j != cause) {
+                assert!(
+                    stops_in_window(&acc, &behaviours_without(&acc, &[other])),
+                    "{}: without distractor {other} the ego still stops",
+                    scenario.as_str()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn in_multi_cause_clips_no_single_removal_frees_the_ego_but_the_group_does() {
+    let cfg = common::small_config();
+    for i in 0..CLIPS_PER_SCENARIO {
+        let (acc, _) = simulate_clip(&cfg, 13, i, Scenario::MultiCause).expect("clip simulates");
+        let Intent::Group(group) = acc.spec.intent.clone() else {
+            panic!("multi_cause has a group")
+        };
+        for &m in &group {
+            assert!(
+                stops_in_window(&acc, &behaviours_without(&acc, &[m])),
+                "removing member {m} alone does not free the ego"
+            );
+        }
+        assert!(
+            !stops_in_window(&acc, &behaviours_without(&acc, &group)),
+            "removing the group frees the ego"
+        );
+    }
+}
+
+#[test]
+fn stop_for_a_light_or_sign_survives_removing_any_object() {
+    let cfg = common::small_config();
+    for i in 0..CLIPS_PER_SCENARIO {
+        let (acc, _) = simulate_clip(&cfg, 14, i, Scenario::StopNoObject).expect("clip simulates");
+        let all: Vec<usize> = (0..acc.spec.agents.len()).collect();
+        assert!(
+            stops_in_window(&acc, &behaviours_without(&acc, &all)),
+            "the control alone stops the ego"
+        );
+    }
+}
+
+#[test]
+fn recorded_counterfactuals_agree_with_the_risk_set() {
+    let cfg = common::small_config();
+    for scenario in Scenario::ALL {
+        let out = generate_clip(&cfg, 15, 0, scenario, Default::default()).expect("clip generates");
+        let clip = &out.clip;
+        let track_ids: Vec<_> = clip.tracks.iter().map(|t| t.id).collect();
+        for cf in &clip.counterfactuals {
+            assert_eq!(cf.behaviour.len(), clip.frames.len());
+            assert_eq!(cf.speed_mps.len(), clip.frames.len());
+            assert!(
+                cf.removed.iter().all(|id| track_ids.contains(id)),
+                "counterfactuals remove tracks"
+            );
+            if clip.labelled_window.is_none() {
+                assert!(!cf.ego_still_stops, "a go clip has no stop to keep");
+            } else if cf.removed.len() == 1 {
+                let is_risk = clip.risk_objects.contains(&cf.removed[0]);
+                let single_cause = clip.risk_objects.len() == 1;
+                assert_eq!(
+                    !cf.ego_still_stops,
+                    is_risk && single_cause,
+                    "{}: track {}",
+                    scenario.as_str(),
+                    cf.removed[0]
+                );
+            } else {
+                assert_eq!(
+                    cf.removed, clip.risk_objects,
+                    "the group record removes the risk set"
+                );
+                assert!(!cf.ego_still_stops);
+            }
+        }
+        let singles = clip
+            .counterfactuals
+            .iter()
+            .filter(|c| c.removed.len() == 1)
+            .count();
+        assert_eq!(singles, clip.tracks.len(), "one record per track");
+    }
+}
