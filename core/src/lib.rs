@@ -13,6 +13,7 @@ pub mod dataset;
 pub mod ids;
 pub mod inference;
 pub mod io;
+pub mod metrics;
 pub mod validate;
 
 pub use dataset::*;

@@ -8,3 +8,6 @@
 pub mod baselines;
 pub mod cli;
 pub mod engine;
+pub mod db;
+pub mod paths;
+pub mod evaluation;

@@ -3,6 +3,8 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod evaluate;
+pub mod import;
 pub mod simulate;
 pub mod validate;
 
@@ -19,12 +21,18 @@ pub enum Command {
     Simulate(simulate::Args),
     /// Check a data set directory against the dataset contract; lists every problem found.
     Validate(validate::Args),
+    /// Validate a data set and store it in the database (one transaction; re-import is a no-op).
+    Import(import::Args),
+    /// Print the side-by-side table of every method × scenario on a split against ground truth.
+    Evaluate(evaluate::Args),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate(args) => simulate::run(args),
         Command::Validate(args) => validate::run(args),
+        Command::Import(args) => import::run(args),
+        Command::Evaluate(args) => evaluate::run(args),
     }
 }
 

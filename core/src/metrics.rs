@@ -1,0 +1,392 @@
+//! Risk-object identification metrics: the paper's accuracy at IoU thresholds, RiskBench's
+//! per-frame F1 and false-alarm rate, and two of our own (causal faithfulness against the
+//! simulator's counterfactuals, and go/stop accuracy). Pure functions over [`Clip`]s and
+//! [`WindowResult`]s, so the server's `causeway evaluate` and the browser compute the same
+//! numbers. A metric with nothing to count is `None` — never NaN, never a panic.
+//!
+//! Definitions (every one per scenario, never pooled; `T` is the window length):
+//! * **Windows** of a clip: every complete window, `end_frame = T-1 ..= frames-1`.
+//! * **Ground-truth sample** (Acc): a window whose last frame lies in the clip's labelled window
+//!   and has behaviour `stop`, in a clip with a non-empty ground-truth risk object set, at least
+//!   one member of which has a box in that last frame (without one there is nothing to
+//!   compare a box with, so the window is no sample).
+//! * **Acc_θ** = correct samples / samples. The prediction is the method's top-scored track
+//!   ([`top_scored`]: the paper's Algorithm 3 returns `argmax_k P(go | k removed)` for every
+//!   stop window, with no threshold). Correct when IoU(predicted track's box in the last frame,
+//!   ground-truth box) > θ; for a `multi_cause` set, when that holds for *any* member. No result,
+//!   no score, or a predicted track without a box in the last frame: wrong. Reported Acc@0.5,
+//!   Acc@0.75 and mAcc = mean of Acc_θ over θ ∈ {0.50, 0.55, …, 0.95}.
+//! * **Flagged** tracks of a window ([`FlagRule`]): for the intervention model, tracks whose
+//!   removal turns the model's `stop` into `go` (factual P(go) ≤ threshold and
+//!   P(go | k removed) above it: RiskBench's BCP rule without its extra margin); for baselines
+//!   and the attention selector, their `predicted` track.
+//! * **F1** (RiskBench): over every (window, track present in the window) pair of the clips with
+//!   a ground-truth risk set; positive = a ground-truth risk track in a ground-truth stop window
+//!   (last frame labelled and `stop`). TP/FP/FN count flagged vs positive pairs over *all*
+//!   windows of those clips, so a flag before the driver reacts is a false positive.
+//! * **FA**: over windows with at least one track of clips whose risk set is empty (`go`,
+//!   `stop_no_object`): the share where any track is flagged.
+//! * **Faithfulness**: over every (stop window, track) pair (last frame labelled and `stop`; the
+//!   track present in the window and with a single-track counterfactual record), the share where
+//!   the method's answer to "would the ego go without k?" agrees with the record
+//!   (`ego_still_stops == false`). The model answers P(go | k removed) > threshold — the factual
+//!   P(go) does not enter, since the record is about the world without k; a baseline answers
+//!   "k is my predicted track".
+//! * **Go/stop accuracy**: over windows with a factual P(go), the share where
+//!   `P(go) > threshold` matches the last frame's behaviour being `go`.
+//!
+//! A present track is one with a box in at least one frame of the window. Windows without a
+//! result are wrong for Acc, count as unflagged for F1/FA, and are skipped by faithfulness and
+//! go/stop accuracy; [`Metrics::coverage`] says how many ground-truth samples had a result.
+
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+
+use serde::{Deserialize, Serialize};
+
+use crate::dataset::{Behaviour, Clip, Scenario};
+use crate::ids::TrackId;
+use crate::inference::{TrackScore, WindowRef, WindowResult};
+
+/// The go/stop decision threshold on P(go): go ⇔ P(go) > threshold.
+pub const DEFAULT_THRESHOLD: f32 = 0.5;
+
+/// The ten IoU thresholds of mAcc (as COCO's).
+pub const IOU_THRESHOLDS: [f32; 10] = [0.50, 0.55, 0.60, 0.65, 0.70, 0.75, 0.80, 0.85, 0.90, 0.95];
+
+/// Intersection over union of two `[x1, y1, x2, y2]` boxes. Disjoint or touching boxes, a
+/// zero-area (or inverted) box and any NaN give 0.
+pub fn iou(a: [f32; 4], b: [f32; 4]) -> f32 {
+    // False for NaN too, which is the point: every NaN path ends in 0.
+    let positive = |x: f32| x > 0.0;
+    let area = |r: [f32; 4]| {
+        let (w, h) = (r[2] - r[0], r[3] - r[1]);
+        if positive(w) && positive(h) {
+            w * h
+        } else {
+            0.0
+        }
+    };
+    let (area_a, area_b) = (area(a), area(b));
+    if area_a == 0.0 || area_b == 0.0 {
+        return 0.0;
+    }
+    let w = a[2].min(b[2]) - a[0].max(b[0]);
+    let h = a[3].min(b[3]) - a[1].max(b[1]);
+    if !positive(w) || !positive(h) {
+        return 0.0;
+    }
+    let intersection = w * h;
+    let union = area_a + area_b - intersection;
+    if !positive(union) {
+        return 0.0;
+    }
+    (intersection / union).clamp(0.0, 1.0)
+}
+
+/// The highest-scored track (ties: the lower track id; NaN scores are ignored).
+pub fn top_scored(scores: &[TrackScore]) -> Option<TrackId> {
+    scores
+        .iter()
+        .filter(|s| !s.p_go_removed.is_nan())
+        .fold(None::<&TrackScore>, |best, s| match best {
+            Some(b)
+                if b.p_go_removed > s.p_go_removed
+                    || (b.p_go_removed == s.p_go_removed && b.track < s.track) =>
+            {
+                Some(b)
+            }
+            _ => Some(s),
+        })
+        .map(|s| s.track)
+}
+
+/// The intervention model's risk object, as [`WindowResult::predicted`] defines it: none when
+/// the factual prediction is already `go` (P(go) > threshold); otherwise the top-scored track
+/// among those whose removal lifts P(go) over the threshold, if any.
+pub fn select_risk_object(
+    factual_p_go: Option<f32>,
+    scores: &[TrackScore],
+    threshold: f32,
+) -> Option<TrackId> {
+    if factual_p_go.is_some_and(|p| p > threshold) {
+        return None;
+    }
+    let lifting: Vec<TrackScore> = scores
+        .iter()
+        .copied()
+        .filter(|s| s.p_go_removed > threshold)
+        .collect();
+    top_scored(&lifting)
+}
+
+/// Every complete window of `len` frames of a clip, in order.
+pub fn windows(clip: &Clip, len: u32) -> impl Iterator<Item = WindowRef> + '_ {
+    let frames = u32::try_from(clip.frames.len()).unwrap_or(u32::MAX);
+    let first_end = len.max(1) - 1;
+    (first_end..frames).map(move |end_frame| WindowRef {
+        end_frame,
+        len: len.max(1),
+    })
+}
+
+/// Is the window's last frame inside the labelled window and a `stop`?
+pub fn is_stop_window(clip: &Clip, window: WindowRef) -> bool {
+    clip.labelled_window
+        .is_some_and(|w| w.contains(window.end_frame))
+        && clip
+            .frames
+            .get(window.end_frame as usize)
+            .is_some_and(|f| f.behaviour == Behaviour::Stop)
+}
+
+/// Tracks with a box in at least one frame of the window, by id.
+pub fn present_tracks(clip: &Clip, window: WindowRef) -> Vec<TrackId> {
+    let frames = window.start_frame()..=window.end_frame;
+    clip.tracks
+        .iter()
+        .filter(|t| t.boxes.iter().any(|b| frames.contains(&b.frame)))
+        .map(|t| t.id)
+        .collect()
+}
+
+/// How a method's result says "this track is a risk object" (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "rule")]
+pub enum FlagRule {
+    /// The intervention model: flagged = removal flips stop to go; frees = P(go | removed) > threshold.
+    Intervention { threshold: f32 },
+    /// Baselines and the attention selector: flagged = frees = the predicted track.
+    Predicted,
+}
+
+impl FlagRule {
+    fn flagged(self, result: &WindowResult, track: TrackId) -> bool {
+        match self {
+            FlagRule::Intervention { threshold } => {
+                result.factual_p_go.is_some_and(|p| p <= threshold)
+                    && score_of(result, track).is_some_and(|s| s > threshold)
+            }
+            FlagRule::Predicted => result.predicted == Some(track),
+        }
+    }
+
+    /// The method's answer to "would the ego go without `track`?", if it has one.
+    fn frees(self, result: &WindowResult, track: TrackId) -> Option<bool> {
+        match self {
+            FlagRule::Intervention { threshold } => score_of(result, track).map(|s| s > threshold),
+            FlagRule::Predicted => Some(result.predicted == Some(track)),
+        }
+    }
+}
+
+fn score_of(result: &WindowResult, track: TrackId) -> Option<f32> {
+    result
+        .scores
+        .iter()
+        .find(|s| s.track == track)
+        .map(|s| s.p_go_removed)
+}
+
+/// Counts behind the metrics of one scenario; add clips, then read [`Tally::metrics`].
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Tally {
+    pub samples: u64,
+    pub samples_with_result: u64,
+    /// Correct samples per threshold of [`IOU_THRESHOLDS`].
+    pub correct: [u64; 10],
+    pub true_positives: u64,
+    pub false_positives: u64,
+    pub false_negatives: u64,
+    pub fa_windows: u64,
+    pub fa_flagged: u64,
+    pub faithfulness_pairs: u64,
+    pub faithfulness_agree: u64,
+    pub go_stop_windows: u64,
+    pub go_stop_correct: u64,
+}
+
+/// One scenario's metrics, fractions in [0, 1]; `None` where nothing was counted.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    pub acc_50: Option<f64>,
+    pub acc_75: Option<f64>,
+    pub macc: Option<f64>,
+    pub precision: Option<f64>,
+    pub recall: Option<f64>,
+    pub f1: Option<f64>,
+    pub false_alarm: Option<f64>,
+    pub faithfulness: Option<f64>,
+    pub go_stop_accuracy: Option<f64>,
+    /// Share of ground-truth samples that had a result at all.
+    pub coverage: Option<f64>,
+    pub counts: Tally,
+}
+
+fn ratio(numerator: u64, denominator: u64) -> Option<f64> {
+    (denominator > 0).then(|| numerator as f64 / denominator as f64)
+}
+
+impl Tally {
+    /// Adds every window of `clip`; `result` looks a window's result up.
+    pub fn add_clip<'r>(
+        &mut self,
+        clip: &Clip,
+        window_len: u32,
+        rule: FlagRule,
+        result: impl Fn(WindowRef) -> Option<&'r WindowResult>,
+    ) {
+        let risk: BTreeSet<TrackId> = clip.risk_objects.iter().copied().collect();
+        let freed: HashMap<TrackId, bool> = clip
+            .counterfactuals
+            .iter()
+            .filter_map(|c| match c.removed.as_slice() {
+                [track] => Some((*track, !c.ego_still_stops)),
+                _ => None,
+            })
+            .collect();
+        let tracks: HashMap<TrackId, &crate::dataset::Track> =
+            clip.tracks.iter().map(|t| (t.id, t)).collect();
+
+        for window in windows(clip, window_len) {
+            let found = result(window);
+            let stop_window = is_stop_window(clip, window);
+            let present = present_tracks(clip, window);
+
+            // Acc: ground-truth samples.
+            if stop_window && !risk.is_empty() {
+                let gt_boxes: Vec<[f32; 4]> = risk
+                    .iter()
+                    .filter_map(|t| tracks.get(t)?.box_at(window.end_frame))
+                    .map(|b| b.bbox)
+                    .collect();
+                if !gt_boxes.is_empty() {
+                    self.samples += 1;
+                    if let Some(found) = found {
+                        self.samples_with_result += 1;
+                        let predicted_box = top_scored(&found.scores)
+                            .and_then(|t| tracks.get(&t)?.box_at(window.end_frame))
+                            .map(|b| b.bbox);
+                        if let Some(predicted_box) = predicted_box {
+                            let best = gt_boxes
+                                .iter()
+                                .map(|g| iou(predicted_box, *g))
+                                .fold(0.0f32, f32::max);
+                            for (count, theta) in self.correct.iter_mut().zip(IOU_THRESHOLDS) {
+                                if best > theta {
+                                    *count += 1;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+
+            let flagged = |t: TrackId| found.is_some_and(|r| rule.flagged(r, t));
+            if !risk.is_empty() {
+                // F1 over (window, present track) pairs.
+                for &t in &present {
+                    let positive = stop_window && risk.contains(&t);
+                    match (flagged(t), positive) {
+                        (true, true) => self.true_positives += 1,
+                        (true, false) => self.false_positives += 1,
+                        (false, true) => self.false_negatives += 1,
+                        (false, false) => {}
+                    }
+                }
+            } else if !present.is_empty() {
+                self.fa_windows += 1;
+                if present.iter().any(|&t| flagged(t)) {
+                    self.fa_flagged += 1;
+                }
+            }
+
+            if let Some(found) = found {
+                if stop_window {
+                    for &t in &present {
+                        if let (Some(&should), Some(says)) = (freed.get(&t), rule.frees(found, t)) {
+                            self.faithfulness_pairs += 1;
+                            if should == says {
+                                self.faithfulness_agree += 1;
+                            }
+                        }
+                    }
+                }
+                if let (Some(p), Some(frame)) = (
+                    found.factual_p_go,
+                    clip.frames.get(window.end_frame as usize),
+                ) {
+                    let threshold = match rule {
+                        FlagRule::Intervention { threshold } => threshold,
+                        FlagRule::Predicted => DEFAULT_THRESHOLD,
+                    };
+                    self.go_stop_windows += 1;
+                    if (p > threshold) == (frame.behaviour == Behaviour::Go) {
+                        self.go_stop_correct += 1;
+                    }
+                }
+            }
+        }
+    }
+
+    pub fn metrics(&self) -> Metrics {
+        let acc = |i: usize| ratio(self.correct[i], self.samples);
+        let macc = (self.samples > 0).then(|| {
+            self.correct
+                .iter()
+                .map(|&c| c as f64 / self.samples as f64)
+                .sum::<f64>()
+                / IOU_THRESHOLDS.len() as f64
+        });
+        let precision = ratio(
+            self.true_positives,
+            self.true_positives + self.false_positives,
+        );
+        let recall = ratio(
+            self.true_positives,
+            self.true_positives + self.false_negatives,
+        );
+        // F1 = 2TP / (2TP + FP + FN): defined whenever there is a positive or a flag, and 0
+        // (not undefined) when the method flags nothing but there were positives.
+        let f1 = ratio(
+            2 * self.true_positives,
+            2 * self.true_positives + self.false_positives + self.false_negatives,
+        );
+        Metrics {
+            acc_50: acc(0),
+            acc_75: acc(5),
+            macc,
+            precision,
+            recall,
+            f1,
+            false_alarm: ratio(self.fa_flagged, self.fa_windows),
+            faithfulness: ratio(self.faithfulness_agree, self.faithfulness_pairs),
+            go_stop_accuracy: ratio(self.go_stop_correct, self.go_stop_windows),
+            coverage: ratio(self.samples_with_result, self.samples),
+            counts: self.clone(),
+        }
+    }
+}
+
+/// Metrics of one method per scenario over `clips`, looking results up by (clip, window).
+/// Scenarios without clips are absent.
+pub fn evaluate(
+    clips: &[Clip],
+    results: &[WindowResult],
+    window_len: u32,
+    rule: FlagRule,
+) -> BTreeMap<Scenario, Metrics> {
+    let by_window: HashMap<(&str, WindowRef), &WindowResult> = results
+        .iter()
+        .map(|r| ((r.clip.as_str(), r.window), r))
+        .collect();
+    let mut tallies: BTreeMap<Scenario, Tally> = BTreeMap::new();
+    for clip in clips {
+        tallies
+            .entry(clip.scenario)
+            .or_default()
+            .add_clip(clip, window_len, rule, |w| {
+                by_window.get(&(clip.id.as_str(), w)).copied()
+            });
+    }
+    tallies.into_iter().map(|(s, t)| (s, t.metrics())).collect()
+}

@@ -1,0 +1,399 @@
+//! The metrics against numbers worked out by hand (see each test's comments).
+
+use causeway_core::metrics::{self, FlagRule, Tally, iou, select_risk_object, top_scored};
+use causeway_core::{
+    Behaviour, Category, Cause, Clip, ClipId, Counterfactual, EgoState, Frame, FrameRange,
+    Scenario, Track, TrackBox, TrackId, TrackScore, WindowRef, WindowResult,
+};
+
+const MODEL: FlagRule = FlagRule::Intervention { threshold: 0.5 };
+
+fn close(actual: Option<f64>, expected: f64) -> bool {
+    actual.is_some_and(|a| (a - expected).abs() < 1e-9)
+}
+
+fn frame(index: u32, behaviour: Behaviour) -> Frame {
+    Frame {
+        index,
+        timestamp_s: f64::from(index) / 3.0,
+        image: format!("frames/{index:06}.png"),
+        ego: EgoState {
+            speed_mps: 5.0,
+            yaw_rate_rps: 0.0,
+            x_m: 0.0,
+            y_m: 0.0,
+            heading_rad: 0.0,
+        },
+        behaviour,
+        bev: Vec::new(),
+    }
+}
+
+fn track(id: u32, bbox: [f32; 4], frames: std::ops::RangeInclusive<u32>) -> Track {
+    Track {
+        id: TrackId(id),
+        category: Category::Vehicle,
+        boxes: frames
+            .map(|frame| TrackBox {
+                frame,
+                bbox,
+                visibility: 1.0,
+            })
+            .collect(),
+    }
+}
+
+fn counterfactual(track: u32, ego_still_stops: bool) -> Counterfactual {
+    Counterfactual {
+        removed: vec![TrackId(track)],
+        ego_still_stops,
+        behaviour: Vec::new(),
+        speed_mps: Vec::new(),
+    }
+}
+
+fn result(
+    clip: &str,
+    end: u32,
+    factual: Option<f32>,
+    scores: &[(u32, f32)],
+    predicted: Option<u32>,
+) -> WindowResult {
+    WindowResult {
+        clip: ClipId::parse(clip).expect("test clip id"),
+        window: WindowRef {
+            end_frame: end,
+            len: 3,
+        },
+        factual_p_go: factual,
+        scores: scores
+            .iter()
+            .map(|&(t, s)| TrackScore {
+                track: TrackId(t),
+                p_go_removed: s,
+            })
+            .collect(),
+        predicted: predicted.map(TrackId),
+    }
+}
+
+/// Five frames (go go go stop stop), labelled window 2..=4, so with T = 3 there are exactly
+/// three windows (ending at 2, 3, 4) of which the last two are ground-truth samples.
+/// Track 1 is the risk object at [10,10,20,20]; track 2 at [15,10,25,20] (IoU 1/3 with it) and
+/// track 3 at [13,10,23,20] (IoU 70/130 ≈ 0.538) are distractors.
+fn crossing_clip() -> Clip {
+    use Behaviour::{Go, Stop};
+    Clip {
+        id: ClipId::parse("crossing").expect("test clip id"),
+        scenario: Scenario::CrossingVehicle,
+        cause: Cause::Object,
+        labelled_window: Some(FrameRange { start: 2, end: 4 }),
+        risk_objects: vec![TrackId(1)],
+        frames: [Go, Go, Go, Stop, Stop]
+            .into_iter()
+            .zip(0..)
+            .map(|(b, i)| frame(i, b))
+            .collect(),
+        tracks: vec![
+            track(1, [10.0, 10.0, 20.0, 20.0], 0..=4),
+            track(2, [15.0, 10.0, 25.0, 20.0], 0..=4),
+            track(3, [13.0, 10.0, 23.0, 20.0], 0..=4),
+        ],
+        counterfactuals: vec![
+            counterfactual(1, false),
+            counterfactual(2, true),
+            counterfactual(3, true),
+        ],
+    }
+}
+
+#[test]
+fn iou_of_identical_boxes_is_one_and_of_disjoint_or_touching_boxes_is_zero() {
+    let a = [0.0, 0.0, 2.0, 2.0];
+    assert_eq!(iou(a, a), 1.0);
+    assert_eq!(iou(a, [5.0, 5.0, 6.0, 6.0]), 0.0);
+    assert_eq!(
+        iou(a, [2.0, 0.0, 4.0, 2.0]),
+        0.0,
+        "boxes sharing an edge do not overlap"
+    );
+    assert_eq!(
+        iou(a, [2.0, 2.0, 3.0, 3.0]),
+        0.0,
+        "boxes sharing a corner do not overlap"
+    );
+    assert!((iou(a, [1.0, 0.0, 3.0, 2.0]) - 1.0 / 3.0).abs() < 1e-6);
+    assert!(
+        (iou(a, [0.0, 0.0, 1.0, 1.0]) - 0.25).abs() < 1e-6,
+        "a box inside another"
+    );
+}
+
+#[test]
+fn iou_with_a_degenerate_or_nan_box_is_zero() {
+    let a = [0.0, 0.0, 2.0, 2.0];
+    assert_eq!(iou(a, [1.0, 1.0, 1.0, 1.0]), 0.0, "a point");
+    assert_eq!(iou(a, [0.0, 1.0, 2.0, 1.0]), 0.0, "a line");
+    assert_eq!(
+        iou([1.0, 1.0, 1.0, 1.0], [1.0, 1.0, 1.0, 1.0]),
+        0.0,
+        "two identical points"
+    );
+    assert_eq!(iou(a, [2.0, 2.0, 0.0, 0.0]), 0.0, "an inverted box");
+    assert_eq!(iou(a, [f32::NAN, 0.0, 2.0, 2.0]), 0.0);
+    assert_eq!(iou([f32::NAN; 4], [f32::NAN; 4]), 0.0);
+}
+
+#[test]
+fn the_top_scored_track_wins_ties_go_to_the_lower_id_and_nan_is_ignored() {
+    let s = |t, p| TrackScore {
+        track: TrackId(t),
+        p_go_removed: p,
+    };
+    assert_eq!(top_scored(&[]), None);
+    assert_eq!(
+        top_scored(&[s(4, 0.2), s(2, 0.9), s(7, 0.5)]),
+        Some(TrackId(2))
+    );
+    assert_eq!(top_scored(&[s(5, 0.7), s(3, 0.7)]), Some(TrackId(3)));
+    assert_eq!(top_scored(&[s(1, f32::NAN), s(2, 0.1)]), Some(TrackId(2)));
+    assert_eq!(top_scored(&[s(1, f32::NAN)]), None);
+}
+
+#[test]
+fn no_risk_object_is_selected_when_the_model_already_goes_or_no_removal_frees_the_ego() {
+    let s = |t, p| TrackScore {
+        track: TrackId(t),
+        p_go_removed: p,
+    };
+    let scores = [s(1, 0.9), s(2, 0.6)];
+    assert_eq!(
+        select_risk_object(Some(0.7), &scores, 0.5),
+        None,
+        "already go"
+    );
+    assert_eq!(
+        select_risk_object(Some(0.2), &scores, 0.5),
+        Some(TrackId(1))
+    );
+    assert_eq!(
+        select_risk_object(Some(0.2), &[s(1, 0.4), s(2, 0.5)], 0.5),
+        None,
+        "0.5 is not above 0.5"
+    );
+    assert_eq!(select_risk_object(None, &scores, 0.5), Some(TrackId(1)));
+}
+
+#[test]
+fn a_clip_has_one_window_per_frame_from_the_t_th_on() {
+    let clip = crossing_clip();
+    let ends: Vec<u32> = metrics::windows(&clip, 3).map(|w| w.end_frame).collect();
+    assert_eq!(ends, vec![2, 3, 4]);
+    assert_eq!(
+        metrics::windows(&clip, 6).count(),
+        0,
+        "a clip shorter than T has no window"
+    );
+}
+
+#[test]
+fn three_windows_give_the_hand_computed_numbers() {
+    let clip = crossing_clip();
+    let results = vec![
+        // Frame 2 is `go`: no sample. The model says go (0.8), so nothing is flagged.
+        result(
+            "crossing",
+            2,
+            Some(0.8),
+            &[(1, 0.9), (2, 0.85), (3, 0.8)],
+            None,
+        ),
+        // Stop, model says stop. Top = track 1 (IoU 1 with the truth): correct at every θ.
+        // Flagged: 1 (TP) and 3 (FP). Faithfulness: 1 agrees, 2 agrees, 3 disagrees.
+        result(
+            "crossing",
+            3,
+            Some(0.2),
+            &[(1, 0.7), (2, 0.3), (3, 0.6)],
+            Some(1),
+        ),
+        // Stop, but the model says go (0.6): wrong go/stop, nothing flagged (FN for track 1).
+        // Top = track 3, IoU ≈ 0.538: correct at θ = 0.50 only.
+        // Faithfulness: 1 (0.55 frees) agrees, 2 agrees, 3 (0.65 frees) disagrees.
+        result(
+            "crossing",
+            4,
+            Some(0.6),
+            &[(1, 0.55), (2, 0.4), (3, 0.65)],
+            None,
+        ),
+    ];
+    let by_scenario = metrics::evaluate(std::slice::from_ref(&clip), &results, 3, MODEL);
+    let m = by_scenario
+        .get(&Scenario::CrossingVehicle)
+        .expect("the clip's scenario");
+    assert_eq!(m.counts.samples, 2);
+    assert!(close(m.acc_50, 1.0), "{:?}", m.acc_50);
+    assert!(close(m.acc_75, 0.5), "{:?}", m.acc_75);
+    assert!(close(m.macc, (10.0 + 1.0) / 20.0), "{:?}", m.macc);
+    assert_eq!(
+        (
+            m.counts.true_positives,
+            m.counts.false_positives,
+            m.counts.false_negatives
+        ),
+        (1, 1, 1)
+    );
+    assert!(
+        close(m.precision, 0.5) && close(m.recall, 0.5) && close(m.f1, 0.5),
+        "{m:?}"
+    );
+    assert_eq!(
+        m.false_alarm, None,
+        "no false-alarm windows in a clip with a risk object"
+    );
+    assert!(close(m.faithfulness, 4.0 / 6.0), "{:?}", m.faithfulness);
+    assert!(
+        close(m.go_stop_accuracy, 2.0 / 3.0),
+        "{:?}",
+        m.go_stop_accuracy
+    );
+    assert!(close(m.coverage, 1.0));
+}
+
+#[test]
+fn a_baseline_is_judged_by_its_predicted_track() {
+    let clip = crossing_clip();
+    // Always picks track 2 (IoU 1/3 with the truth): never correct, every flag a false positive.
+    let results: Vec<WindowResult> = (2..=4)
+        .map(|end| {
+            result(
+                "crossing",
+                end,
+                None,
+                &[(1, 0.2), (2, 0.9), (3, 0.1)],
+                Some(2),
+            )
+        })
+        .collect();
+    let m = metrics::evaluate(
+        std::slice::from_ref(&clip),
+        &results,
+        3,
+        FlagRule::Predicted,
+    )
+    .remove(&Scenario::CrossingVehicle)
+    .expect("the clip's scenario");
+    assert!(close(m.acc_50, 0.0) && close(m.macc, 0.0));
+    // 3 windows × flag on track 2 = 3 FP; track 1 in the 2 stop windows = 2 FN.
+    assert_eq!(
+        (
+            m.counts.true_positives,
+            m.counts.false_positives,
+            m.counts.false_negatives
+        ),
+        (0, 3, 2)
+    );
+    assert!(close(m.f1, 0.0));
+    assert_eq!(m.precision, Some(0.0));
+    // Stop windows 3 and 4: "frees 1" no (should yes) ✗, "frees 2" yes (should no) ✗, 3 ✓.
+    assert!(close(m.faithfulness, 2.0 / 6.0), "{:?}", m.faithfulness);
+    assert_eq!(m.go_stop_accuracy, None, "a baseline has no P(go)");
+}
+
+#[test]
+fn missing_predictions_count_as_wrong_not_as_undefined() {
+    let clip = crossing_clip();
+    let m = metrics::evaluate(std::slice::from_ref(&clip), &[], 3, MODEL)
+        .remove(&Scenario::CrossingVehicle)
+        .expect("the clip's scenario");
+    assert_eq!(m.acc_50, Some(0.0));
+    assert_eq!(m.macc, Some(0.0));
+    assert_eq!(m.coverage, Some(0.0));
+    assert_eq!(m.f1, Some(0.0), "two positives, none found");
+    assert_eq!(m.precision, None, "nothing was flagged");
+    assert_eq!(m.faithfulness, None);
+    assert_eq!(m.go_stop_accuracy, None);
+}
+
+#[test]
+fn a_window_whose_prediction_has_no_scores_is_wrong() {
+    let clip = crossing_clip();
+    let results = vec![
+        result("crossing", 3, Some(0.2), &[], None),
+        result("crossing", 4, Some(0.2), &[], None),
+    ];
+    let m = metrics::evaluate(std::slice::from_ref(&clip), &results, 3, MODEL)
+        .remove(&Scenario::CrossingVehicle)
+        .expect("the clip's scenario");
+    assert_eq!(m.acc_50, Some(0.0));
+    assert_eq!(m.coverage, Some(1.0));
+}
+
+#[test]
+fn false_alarms_count_windows_with_any_flag_among_windows_with_any_object() {
+    // Seven `go` frames; track 5 is visible in frames 0..=3, so of the five windows (ends 2..=6)
+    // the last one sees no object and is not counted. Results: window 2 flags track 5 (the model
+    // says stop and removing 5 frees it); window 3 flags nothing; 4 and 5 have no result.
+    let clip = Clip {
+        id: ClipId::parse("cruise").expect("test clip id"),
+        scenario: Scenario::Go,
+        cause: Cause::None,
+        labelled_window: None,
+        risk_objects: Vec::new(),
+        frames: (0..7).map(|i| frame(i, Behaviour::Go)).collect(),
+        tracks: vec![track(5, [0.0, 0.0, 10.0, 10.0], 0..=3)],
+        counterfactuals: Vec::new(),
+    };
+    let results = vec![
+        result("cruise", 2, Some(0.3), &[(5, 0.9)], Some(5)),
+        result("cruise", 3, Some(0.9), &[(5, 0.95)], None),
+    ];
+    let m = metrics::evaluate(std::slice::from_ref(&clip), &results, 3, MODEL)
+        .remove(&Scenario::Go)
+        .expect("the clip's scenario");
+    assert_eq!(m.counts.fa_windows, 4);
+    assert!(close(m.false_alarm, 0.25), "{:?}", m.false_alarm);
+    assert_eq!(m.acc_50, None, "no ground truth: accuracy is undefined");
+    assert_eq!(m.macc, None);
+    assert_eq!(m.f1, None);
+    assert_eq!(m.coverage, None);
+    assert!(
+        close(m.go_stop_accuracy, 0.5),
+        "window 2 said stop on a go frame"
+    );
+}
+
+#[test]
+fn a_multi_cause_prediction_is_correct_when_it_matches_any_member() {
+    let mut clip = crossing_clip();
+    clip.scenario = Scenario::MultiCause;
+    clip.risk_objects = vec![TrackId(1), TrackId(2)];
+    let results = vec![
+        result("crossing", 3, Some(0.1), &[(1, 0.2), (2, 0.3)], None),
+        result("crossing", 4, Some(0.1), &[(1, 0.3), (2, 0.2)], None),
+    ];
+    let m = metrics::evaluate(std::slice::from_ref(&clip), &results, 3, MODEL)
+        .remove(&Scenario::MultiCause)
+        .expect("the clip's scenario");
+    assert!(close(m.acc_75, 1.0) && close(m.macc, 1.0), "{m:?}");
+}
+
+#[test]
+fn an_empty_tally_has_no_metric_at_all() {
+    let m = Tally::default().metrics();
+    for value in [
+        m.acc_50,
+        m.acc_75,
+        m.macc,
+        m.precision,
+        m.recall,
+        m.f1,
+        m.false_alarm,
+        m.faithfulness,
+        m.go_stop_accuracy,
+        m.coverage,
+    ] {
+        assert_eq!(value, None);
+    }
+}

@@ -1,0 +1,293 @@
+//! Building the evaluation table: every method × scenario on one split of one data set,
+//! against the data set's ground truth, with [`causeway_core::metrics`]' definitions.
+//!
+//! Methods:
+//! * the intervention model under each operator whose results are stored (one row per model ×
+//!   operator, scores = P(go | k removed), [`FlagRule::Intervention`]);
+//! * the attention selector, for each attention-variant model with stored results;
+//! * the baselines of [`BASELINES`], computed here on the fly from the clips (they are cheap and
+//!   pure, so they are never cached).
+//!
+//! Shape: [`evaluate`] gathers a [`Table`] (plain data, serialisable as the `--json` output);
+//! [`render`] turns it into the aligned text and markdown tables. Keeping the numbers apart from
+//! their layout is what lets the API serve the same table to the browser later.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use anyhow::Context as _;
+use causeway_core::metrics::{self, FlagRule, Metrics};
+use causeway_core::{Clip, Operator, Scenario, Split, WindowRef, WindowResult};
+use serde::Serialize;
+use sha2::{Digest, Sha256};
+
+use crate::db::{self, Db, results::StoredMethod};
+
+pub mod render;
+
+/// A baseline: a pure function of a clip and a window.
+pub type BaselineFn = fn(&Clip, WindowRef) -> WindowResult;
+
+/// The baselines every table shows, by name. Adding one is one line here.
+pub const BASELINES: &[(&str, BaselineFn)] = &[];
+
+/// What to evaluate.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Data set name; `None` = the only imported one.
+    pub dataset: Option<String>,
+    /// Restrict to one model: an `.onnx` path (identified by its sha256), a registered model
+    /// name, or a sha256 prefix. `None` = every model with stored results.
+    pub model: Option<String>,
+    /// Restrict to these operators; empty = every operator with stored results.
+    pub operators: Vec<Operator>,
+    pub split: Split,
+    /// The go/stop threshold on P(go).
+    pub threshold: f32,
+    /// Window length; `None` = the stored results' (or 3, the paper's T, without any).
+    pub window_len: Option<u32>,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            dataset: None,
+            model: None,
+            operators: Vec::new(),
+            split: Split::Test,
+            threshold: metrics::DEFAULT_THRESHOLD,
+            window_len: None,
+        }
+    }
+}
+
+/// The paper's window length.
+pub const DEFAULT_WINDOW_LEN: u32 = 3;
+
+/// One method's row of metrics.
+#[derive(Debug, Clone, Serialize)]
+pub struct MethodRow {
+    /// e.g. `causeway-synth-v1 conv-mask`, `attention (causeway-synth-v1-attention)`, `random`.
+    pub method: String,
+    pub kind: MethodKind,
+    pub model_sha256: Option<String>,
+    pub operator: Option<Operator>,
+    pub scenarios: BTreeMap<Scenario, Metrics>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MethodKind {
+    Intervention,
+    Attention,
+    Baseline,
+}
+
+/// The whole evaluation.
+#[derive(Debug, Clone, Serialize)]
+pub struct Table {
+    pub dataset: String,
+    pub split: Split,
+    pub window_len: u32,
+    pub threshold: f32,
+    /// Scenarios with clips in the split, in [`Scenario::ALL`] order.
+    pub scenarios: Vec<Scenario>,
+    /// Clips per scenario.
+    pub clips: BTreeMap<Scenario, usize>,
+    pub methods: Vec<MethodRow>,
+}
+
+/// Builds the table from the store (see the module doc).
+pub async fn evaluate(db: &Db, options: &Options) -> anyhow::Result<Table> {
+    let pool = db.pool();
+    let dataset = db::datasets::resolve(pool, options.dataset.as_deref()).await?;
+    let summaries = db::clips::list(pool, Some(dataset.id), Some(options.split)).await?;
+    anyhow::ensure!(
+        !summaries.is_empty(),
+        "data set {:?} has no clips in the {} split",
+        dataset.name,
+        db::enum_text(&options.split)?
+    );
+    let mut clips = Vec::with_capacity(summaries.len());
+    for summary in &summaries {
+        let loaded = db::clips::load_clip(pool, summary.key)
+            .await?
+            .with_context(|| format!("clip {} vanished while evaluating", summary.id))?;
+        clips.push(loaded.clip);
+    }
+
+    let mut stored = db::results::stored_methods(pool, dataset.id).await?;
+    if let Some(selector) = &options.model {
+        let sha = resolve_model(db, selector).await?;
+        stored.retain(|m| m.model_sha256 == sha);
+        anyhow::ensure!(
+            !stored.is_empty(),
+            "no results of model {selector} are stored for data set {:?}",
+            dataset.name
+        );
+    }
+    if !options.operators.is_empty() {
+        stored.retain(|m| m.has_attention || options.operators.contains(&m.operator));
+    }
+    let window_len = match options.window_len {
+        Some(len) => len,
+        None => stored_window_len(db, &stored)
+            .await?
+            .unwrap_or(DEFAULT_WINDOW_LEN),
+    };
+
+    let mut methods = Vec::new();
+    let mut attention_done: Vec<String> = Vec::new();
+    for method in &stored {
+        let label = method.model_name.clone().unwrap_or_else(|| {
+            method
+                .model_sha256
+                .get(..12)
+                .unwrap_or(&method.model_sha256)
+                .to_owned()
+        });
+        if method.has_attention
+            || method
+                .variant
+                .as_deref()
+                .is_some_and(|v| v.contains("attention"))
+        {
+            if attention_done.contains(&method.model_sha256) {
+                continue;
+            }
+            attention_done.push(method.model_sha256.clone());
+            let results = db::results::attention_results(
+                pool,
+                dataset.id,
+                &method.model_sha256,
+                Some(options.split),
+            )
+            .await?;
+            methods.push(MethodRow {
+                method: format!("attention ({label})"),
+                kind: MethodKind::Attention,
+                model_sha256: Some(method.model_sha256.clone()),
+                operator: None,
+                scenarios: metrics::evaluate(&clips, &results, window_len, FlagRule::Predicted),
+            });
+        } else {
+            let results = db::results::window_results(
+                pool,
+                dataset.id,
+                &method.model_sha256,
+                method.operator,
+                Some(options.split),
+            )
+            .await?;
+            methods.push(MethodRow {
+                method: format!("{label} {}", method.operator.as_str()),
+                kind: MethodKind::Intervention,
+                model_sha256: Some(method.model_sha256.clone()),
+                operator: Some(method.operator),
+                scenarios: metrics::evaluate(
+                    &clips,
+                    &results,
+                    window_len,
+                    FlagRule::Intervention {
+                        threshold: options.threshold,
+                    },
+                ),
+            });
+        }
+    }
+    for (name, baseline) in BASELINES {
+        let results: Vec<WindowResult> = clips
+            .iter()
+            .flat_map(|clip| metrics::windows(clip, window_len).map(|w| baseline(clip, w)))
+            .collect();
+        methods.push(MethodRow {
+            method: (*name).to_owned(),
+            kind: MethodKind::Baseline,
+            model_sha256: None,
+            operator: None,
+            scenarios: metrics::evaluate(&clips, &results, window_len, FlagRule::Predicted),
+        });
+    }
+
+    let mut per_scenario: BTreeMap<Scenario, usize> = BTreeMap::new();
+    for clip in &clips {
+        *per_scenario.entry(clip.scenario).or_default() += 1;
+    }
+    Ok(Table {
+        dataset: dataset.name,
+        split: options.split,
+        window_len,
+        threshold: options.threshold,
+        scenarios: Scenario::ALL
+            .into_iter()
+            .filter(|s| per_scenario.contains_key(s))
+            .collect(),
+        clips: per_scenario,
+        methods,
+    })
+}
+
+/// The window length of the selected stored results: the only one there is, or an error
+/// asking for `--window` when they disagree.
+async fn stored_window_len(db: &Db, stored: &[StoredMethod]) -> anyhow::Result<Option<u32>> {
+    let mut lens: Vec<i64> = Vec::new();
+    for method in stored {
+        let found: Vec<i64> = sqlx::query_scalar(
+            "SELECT DISTINCT window_len FROM results WHERE model_sha256 = ? AND operator = ?",
+        )
+        .bind(&method.model_sha256)
+        .bind(method.operator.as_str())
+        .fetch_all(db.pool())
+        .await
+        .context("cannot read window lengths")?;
+        lens.extend(found);
+    }
+    lens.sort_unstable();
+    lens.dedup();
+    match lens.as_slice() {
+        [] => Ok(None),
+        [len] => Ok(Some(db::to_u32(*len, "results.window_len")?)),
+        _ => anyhow::bail!(
+            "the stored results use several window lengths ({lens:?}); choose one with --window"
+        ),
+    }
+}
+
+/// The sha256 a `--model` argument means: a file's hash, or a registered model's by name or
+/// by sha256 prefix.
+pub async fn resolve_model(db: &Db, selector: &str) -> anyhow::Result<String> {
+    let path = Path::new(selector);
+    if path.is_file() {
+        return sha256_file(path);
+    }
+    let models = db::runs::list_models(db.pool()).await?;
+    let lower = selector.to_ascii_lowercase();
+    let matches: Vec<_> = models
+        .iter()
+        .filter(|m| m.name == selector || (lower.len() >= 6 && m.sha256.starts_with(&lower)))
+        .collect();
+    match matches.as_slice() {
+        [one] => Ok(one.sha256.clone()),
+        [] => anyhow::bail!(
+            "--model {selector}: no such file, and no registered model has that name or sha256 prefix (registered: {})",
+            models
+                .iter()
+                .map(|m| m.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        _ => anyhow::bail!(
+            "--model {selector} matches several registered models; give more of the sha256"
+        ),
+    }
+}
+
+/// sha256 (lower-case hex) of a file, the identity of a model graph.
+pub fn sha256_file(path: &Path) -> anyhow::Result<String> {
+    let mut file =
+        std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let mut hasher = Sha256::new();
+    std::io::copy(&mut file, &mut hasher)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    Ok(format!("{:x}", hasher.finalize()))
+}

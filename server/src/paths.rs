@@ -1,0 +1,58 @@
+//! Where Causeway keeps things by default — in one place, so every command agrees.
+//!
+//! Everything lives under `CAUSEWAY_HOME` (default: `.causeway` in the current directory), so a
+//! checkout is self-contained and a test can point a whole run elsewhere with one variable.
+
+use std::path::{Path, PathBuf};
+
+/// The environment variable naming Causeway's home directory.
+pub const HOME_ENV: &str = "CAUSEWAY_HOME";
+/// The environment variable the `ort` crate itself reads for the ONNX Runtime library.
+pub const ORT_DYLIB_ENV: &str = "ORT_DYLIB_PATH";
+/// The reference model, relative to the repository root.
+pub const DEFAULT_MODEL: &str = "models/causeway-synth-v1.onnx";
+/// Where `pip install onnxruntime==1.31.1 --target $CAUSEWAY_HOME/onnxruntime` puts the library.
+pub const ONNXRUNTIME_UNDER_HOME: &str = "onnxruntime/onnxruntime/capi/libonnxruntime.so.1.31.1";
+
+/// `$CAUSEWAY_HOME`, or `.causeway` in the current directory.
+pub fn causeway_home() -> PathBuf {
+    match std::env::var_os(HOME_ENV) {
+        Some(home) if !home.is_empty() => PathBuf::from(home),
+        _ => PathBuf::from(".causeway"),
+    }
+}
+
+/// The database every command uses unless given `--db`: `$CAUSEWAY_HOME/causeway.db`.
+pub fn default_db() -> PathBuf {
+    causeway_home().join("causeway.db")
+}
+
+/// The embedded default data set's directory: `$CAUSEWAY_HOME/default-dataset`.
+pub fn default_dataset_dir() -> PathBuf {
+    causeway_home().join("default-dataset")
+}
+
+/// The reference model: `models/causeway-synth-v1.onnx` found from the current directory
+/// upwards (so it works from the repository root and from inside a crate directory); if no
+/// ancestor has it, the relative path itself, which then fails with a clear "not found".
+pub fn default_model() -> PathBuf {
+    let relative = Path::new(DEFAULT_MODEL);
+    if let Ok(cwd) = std::env::current_dir() {
+        for dir in cwd.ancestors() {
+            let candidate = dir.join(relative);
+            if candidate.is_file() {
+                return candidate;
+            }
+        }
+    }
+    relative.to_path_buf()
+}
+
+/// The ONNX Runtime shared library: `$ORT_DYLIB_PATH` if set, else the copy under
+/// `$CAUSEWAY_HOME/onnxruntime` that `scripts/setup` installs from PyPI.
+pub fn onnxruntime_dylib() -> PathBuf {
+    match std::env::var_os(ORT_DYLIB_ENV) {
+        Some(path) if !path.is_empty() => PathBuf::from(path),
+        _ => causeway_home().join(ONNXRUNTIME_UNDER_HOME),
+    }
+}

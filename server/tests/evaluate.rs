@@ -1,0 +1,264 @@
+//! `causeway evaluate` on a hand-made data set with hand-inserted results: the numbers in the
+//! table are the ones worked out by hand in the comments.
+
+mod import_fixtures;
+
+use causeway::db::results::{ResultKey, StoredResult};
+use causeway::db::runs::ModelRow;
+use causeway::db::{self, ClipKey, Db};
+use causeway_core::{ClipId, Operator, RemovalSet, Split, TrackId, WindowRef};
+use import_fixtures::*;
+use serde_json::Value;
+
+const SHA: &str = "0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef";
+
+fn stored(p_go: f32) -> StoredResult {
+    StoredResult {
+        p_go,
+        logits: [p_go.ln(), (1.0 - p_go).ln()],
+        attention: None,
+        engine_version: "hand".into(),
+        elapsed_ms: 0.5,
+        run_id: None,
+        created_at: None,
+    }
+}
+
+async fn put_window(
+    db: &Db,
+    clip: ClipKey,
+    end: u32,
+    operator: Operator,
+    factual: f32,
+    singles: &[(u32, f32)],
+) {
+    let key = |removed| ResultKey {
+        clip,
+        window: WindowRef {
+            end_frame: end,
+            len: 3,
+        },
+        model_sha256: SHA.into(),
+        operator,
+        removed,
+    };
+    db::results::put(db.pool(), &key(RemovalSet::factual()), &stored(factual))
+        .await
+        .expect("put factual");
+    for &(track, p) in singles {
+        db::results::put(
+            db.pool(),
+            &key(RemovalSet::single(TrackId(track))),
+            &stored(p),
+        )
+        .await
+        .expect("put single");
+    }
+}
+
+/// A test split with the crossing clip and the cruise clip, a train clip that must not count,
+/// and results of one model under conv-mask (every window) and rgb-mask (one window).
+fn prepared() -> (tempfile::TempDir, std::path::PathBuf) {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let data = tmp.path().join("bench");
+    let crossing = crossing_clip("crossing");
+    let cruise = cruise_clip("cruise");
+    let train = crossing_clip("train-only");
+    write_dataset(
+        &data,
+        "bench",
+        &[
+            (Split::Test, &crossing),
+            (Split::Test, &cruise),
+            (Split::Train, &train),
+        ],
+    );
+    let db_path = tmp.path().join("causeway.db");
+    let out = causeway(tmp.path(), &["import", data.to_str().expect("utf-8")]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    runtime().block_on(async {
+        let db = Db::open(&db_path).await.expect("open");
+        let dataset = db::datasets::resolve(db.pool(), None)
+            .await
+            .expect("data set");
+        let key = |name: &str| {
+            let pool = db.pool().clone();
+            let id = ClipId::parse(name).expect("id");
+            async move {
+                db::clips::find(&pool, dataset.id, &id)
+                    .await
+                    .expect("find")
+                    .expect("imported")
+            }
+        };
+        db::runs::register_model(
+            db.pool(),
+            &ModelRow {
+                sha256: SHA.into(),
+                name: "tiny".into(),
+                variant: "partial_cnn_object".into(),
+                card: serde_json::json!({"name": "tiny"}),
+                path: "tiny.onnx".into(),
+            },
+        )
+        .await
+        .expect("register");
+        let crossing = key("crossing").await;
+        // The three windows of core/tests/metrics.rs's hand-computed example.
+        put_window(
+            &db,
+            crossing,
+            2,
+            Operator::ConvMask,
+            0.8,
+            &[(1, 0.9), (2, 0.85), (3, 0.8)],
+        )
+        .await;
+        put_window(
+            &db,
+            crossing,
+            3,
+            Operator::ConvMask,
+            0.2,
+            &[(1, 0.7), (2, 0.3), (3, 0.6)],
+        )
+        .await;
+        put_window(
+            &db,
+            crossing,
+            4,
+            Operator::ConvMask,
+            0.6,
+            &[(1, 0.55), (2, 0.4), (3, 0.65)],
+        )
+        .await;
+        let cruise = key("cruise").await;
+        put_window(&db, cruise, 2, Operator::ConvMask, 0.3, &[(5, 0.9)]).await;
+        put_window(&db, cruise, 3, Operator::ConvMask, 0.9, &[(5, 0.95)]).await;
+        // rgb-mask only on window 3 of the crossing clip: half the samples covered.
+        put_window(
+            &db,
+            crossing,
+            3,
+            Operator::RgbMask,
+            0.2,
+            &[(1, 0.7), (2, 0.3), (3, 0.6)],
+        )
+        .await;
+        // Results on the train clip must not leak into the test table.
+        let train = key("train-only").await;
+        put_window(&db, train, 3, Operator::ConvMask, 0.2, &[(2, 0.9)]).await;
+        db.close().await;
+    });
+    (tmp, db_path)
+}
+
+fn metric(json: &Value, method: &str, scenario: &str, name: &str) -> Value {
+    let methods = json["methods"].as_array().expect("methods");
+    let row = methods
+        .iter()
+        .find(|m| m["method"] == method)
+        .unwrap_or_else(|| panic!("no method {method} in {json}"));
+    row["scenarios"][scenario][name].clone()
+}
+
+fn approx(value: &Value, expected: f64) -> bool {
+    value.as_f64().is_some_and(|v| (v - expected).abs() < 1e-9)
+}
+
+#[test]
+fn the_table_shows_the_hand_computed_numbers_per_method_and_scenario() {
+    let (tmp, db_path) = prepared();
+    let out = causeway(
+        tmp.path(),
+        &[
+            "evaluate",
+            "--db",
+            db_path.to_str().expect("utf-8"),
+            "--json",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: Value = serde_json::from_str(&stdout(&out)).expect("JSON output");
+    assert_eq!(json["dataset"], "bench");
+    assert_eq!(json["window_len"], 3);
+    assert_eq!(
+        json["scenarios"],
+        serde_json::json!(["crossing_vehicle", "go"])
+    );
+    assert_eq!(
+        json["clips"]["crossing_vehicle"], 1,
+        "the train clip is not in the test table"
+    );
+
+    let conv = "tiny conv-mask";
+    let m = |scenario, name| metric(&json, conv, scenario, name);
+    assert!(approx(&m("crossing_vehicle", "acc_50"), 1.0));
+    assert!(approx(&m("crossing_vehicle", "acc_75"), 0.5));
+    assert!(approx(&m("crossing_vehicle", "macc"), 0.55));
+    assert!(approx(&m("crossing_vehicle", "f1"), 0.5));
+    assert!(m("crossing_vehicle", "false_alarm").is_null());
+    assert!(approx(&m("crossing_vehicle", "faithfulness"), 4.0 / 6.0));
+    assert!(approx(
+        &m("crossing_vehicle", "go_stop_accuracy"),
+        2.0 / 3.0
+    ));
+    assert!(approx(&m("go", "false_alarm"), 0.25));
+    assert!(m("go", "acc_50").is_null(), "no ground truth in a go clip");
+    assert!(approx(&m("go", "go_stop_accuracy"), 0.5));
+
+    // rgb-mask covers window 3 only (correct at every θ); window 4 has no result: wrong.
+    let rgb = |name| metric(&json, "tiny rgb-mask", "crossing_vehicle", name);
+    assert!(approx(&rgb("coverage"), 0.5));
+    assert!(approx(&rgb("acc_50"), 0.5));
+    assert!(approx(&rgb("macc"), 0.5));
+}
+
+#[test]
+fn operators_can_be_chosen_and_the_table_is_printed_as_text_and_markdown() {
+    let (tmp, db_path) = prepared();
+    let markdown = tmp.path().join("results.md");
+    let out = causeway(
+        tmp.path(),
+        &[
+            "evaluate",
+            "--db",
+            db_path.to_str().expect("utf-8"),
+            "--operator",
+            "conv-mask",
+            "--markdown",
+            markdown.to_str().expect("utf-8"),
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(text.contains("tiny conv-mask"), "{text}");
+    assert!(
+        !text.contains("rgb-mask"),
+        "only the chosen operator: {text}"
+    );
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("crossing_vehicle") && l.contains("tiny conv-mask"))
+        .expect("a crossing_vehicle line");
+    let cells: Vec<&str> = line.split_whitespace().collect();
+    // scenario, method (two words), clips, samples, coverage, Acc@0.5, Acc@0.75, mAcc, F1, FA, faithful, go/stop
+    assert_eq!(
+        &cells[3..],
+        [
+            "1", "2", "100.0", "100.0", "50.0", "55.0", "50.0", "—", "66.7", "66.7"
+        ]
+    );
+
+    let md = std::fs::read_to_string(&markdown).expect("markdown written");
+    assert!(md.contains("| scenario | method | clips |"), "{md}");
+    assert!(md.contains("| crossing_vehicle | tiny conv-mask | 1 | 2 | 100.0 | 100.0 | 50.0 | 55.0 | 50.0 | — | 66.7 | 66.7 |"), "{md}");
+}
+
+#[test]
+fn evaluating_without_a_database_says_to_import_first() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let out = causeway(tmp.path(), &["evaluate"]);
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("causeway import"), "{}", stderr(&out));
+}
