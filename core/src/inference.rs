@@ -35,6 +35,22 @@ impl Operator {
     }
 }
 
+impl std::fmt::Display for Operator {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for Operator {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::parse(s).ok_or_else(|| {
+            let all: Vec<&str> = Self::ALL.iter().map(|o| o.as_str()).collect();
+            format!("unknown operator {s:?} (one of {})", all.join(", "))
+        })
+    }
+}
+
 /// A set of removed tracks, kept sorted and deduplicated so that equal sets have one
 /// canonical form (and one cache key: `"3,5"`; the empty set is the factual run, `""`).
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Default, Serialize, Deserialize)]
