@@ -20,51 +20,44 @@ pub struct AgentView {
     pub visibility: f32,
 }
 
-fn inside(hull: &[(f64, f64)], p: (f64, f64)) -> bool {
-    // Counter-clockwise hull in a y-down frame: consistent sign of the cross products.
+/// Calls `f` with every grid cell whose centre lies inside the convex `hull`, row by row:
+/// each row of a convex polygon is one span, found from the edges crossing the row centre.
+fn hull_cells(hull: &[(f64, f64)], gw: u32, gh: u32, mut f: impl FnMut(usize)) {
     let n = hull.len();
     if n < 3 {
-        return false;
-    }
-    let mut sign = 0.0;
-    for i in 0..n {
-        let a = hull[i];
-        let b = hull[(i + 1) % n];
-        let c = (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0);
-        if c.abs() < 1e-12 {
-            continue;
-        }
-        if sign == 0.0 {
-            sign = c.signum();
-        } else if c.signum() != sign {
-            return false;
-        }
-    }
-    true
-}
-
-fn hull_cells(hull: &[(f64, f64)], gw: u32, gh: u32, mut f: impl FnMut(usize)) {
-    if hull.len() < 3 {
         return;
     }
-    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-    for &(x, y) in hull {
-        x0 = x0.min(x);
+    let (mut y0, mut y1) = (f64::MAX, f64::MIN);
+    for &(_, y) in hull {
         y0 = y0.min(y);
-        x1 = x1.max(x);
         y1 = y1.max(y);
     }
     let c = f64::from(CELL);
-    let cx0 = ((x0 / c).floor().max(0.0)) as u32;
-    let cy0 = ((y0 / c).floor().max(0.0)) as u32;
-    let cx1 = ((x1 / c).ceil().min(f64::from(gw))) as u32;
-    let cy1 = ((y1 / c).ceil().min(f64::from(gh))) as u32;
-    for gy in cy0..cy1 {
-        for gx in cx0..cx1 {
-            let p = ((f64::from(gx) + 0.5) * c, (f64::from(gy) + 0.5) * c);
-            if inside(hull, p) {
-                f((gy * gw + gx) as usize);
+    let gy0 = ((y0 / c - 0.5).ceil().max(0.0)) as u32;
+    let gy1 = ((y1 / c - 0.5).floor().min(f64::from(gh) - 1.0)).max(-1.0) as i64;
+    for gy in gy0 as i64..=gy1 {
+        let yc = (gy as f64 + 0.5) * c;
+        let (mut xl, mut xr) = (f64::MAX, f64::MIN);
+        for i in 0..n {
+            let (a, b) = (hull[i], hull[(i + 1) % n]);
+            if (a.1 <= yc && b.1 >= yc) || (b.1 <= yc && a.1 >= yc) {
+                let x = if (b.1 - a.1).abs() < 1e-12 {
+                    xl = xl.min(a.0.min(b.0));
+                    a.0.max(b.0)
+                } else {
+                    a.0 + (yc - a.1) / (b.1 - a.1) * (b.0 - a.0)
+                };
+                xl = xl.min(x);
+                xr = xr.max(x);
             }
+        }
+        if xl > xr {
+            continue;
+        }
+        let gx0 = ((xl / c - 0.5).ceil().max(0.0)) as i64;
+        let gx1 = ((xr / c - 0.5).floor().min(f64::from(gw) - 1.0)) as i64;
+        for gx in gx0..=gx1 {
+            f((gy as u32 * gw + gx as u32) as usize);
         }
     }
 }

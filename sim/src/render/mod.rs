@@ -156,7 +156,9 @@ pub fn paint(scene: &Scene, lighting: &Lighting, frame_salt: u64) -> Vec<u8> {
         shader: sky,
         ..Paint::default()
     };
-    if let Some(rect) = tiny_skia::Rect::from_xywh(0.0, 0.0, w as f32, h as f32) {
+    // The sky only needs to cover what the ground (drawn next) leaves open.
+    let sky_h = (horizon + 2.0).clamp(1.0, h as f32);
+    if let Some(rect) = tiny_skia::Rect::from_xywh(0.0, 0.0, w as f32, sky_h) {
         pixmap.fill_rect(rect, &sky_paint, Transform::identity(), None);
     }
     for shape in &scene.ground {
@@ -168,17 +170,18 @@ pub fn paint(scene: &Scene, lighting: &Lighting, frame_salt: u64) -> Vec<u8> {
         }
     }
     let mut rgb = Vec::with_capacity((w * h * 3) as usize);
-    let amp = lighting.noise;
-    let mut state = lighting.noise_seed ^ frame_salt.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    let amp = lighting.noise.round().max(0.0) as i32;
+    let span = (2 * amp + 1) as u64;
+    let mut state = lighting.noise_seed ^ frame_salt.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
     for px in pixmap.pixels() {
-        // xorshift64*: cheap per-pixel sensor noise, deterministic from the clip seed.
+        // xorshift64*: cheap integer per-pixel sensor noise, deterministic from the clip seed.
         state ^= state >> 12;
         state ^= state << 25;
         state ^= state >> 27;
         let r = state.wrapping_mul(0x2545_F491_4F6C_DD1D);
-        let n = ((r >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 2.0 * amp;
+        let n = ((r >> 32) % span) as i32 - amp;
         for ch in [px.red(), px.green(), px.blue()] {
-            rgb.push((f32::from(ch) + n).round().clamp(0.0, 255.0) as u8);
+            rgb.push((i32::from(ch) + n).clamp(0, 255) as u8);
         }
     }
     rgb
