@@ -76,3 +76,42 @@ def test_training_windows_lose_exactly_one_object_only_when_go_with_several(tiny
     # Seeded: the same epoch draws the same objects, the choice is a function of the seed.
     again = WindowSet(clips, frames, ds.manifest, 3, 64, 32, intervention=True, seed=3)
     assert [ws[i]["removed"] for i in range(len(ws))] == [again[i]["removed"] for i in range(len(ws))]
+
+
+def test_decoy_holes_cover_background_only_and_move_like_an_object():
+    from causeway_train.intervention import decoy_boxes
+
+    rng = np.random.default_rng(4)
+    boxes = np.array([[[10, 10, 30, 40], [50, 5, 70, 20]], [[12, 10, 32, 40], [52, 5, 72, 20]],
+                      [[14, 10, 34, 40], [54, 5, 74, 20]]], dtype=np.float32)
+    for _ in range(50):
+        hole = decoy_boxes(boxes, 160, 96, rng)
+        assert hole is not None
+        for f in range(3):
+            for k in range(2):
+                b = boxes[f, k]
+                assert not (hole[f, 0] < b[2] and b[0] < hole[f, 2] and hole[f, 1] < b[3] and b[1] < hole[f, 3])
+        size = hole[:, 2:] - hole[:, :2]
+        assert np.allclose(size, boxes[:, 0, 2:] - boxes[:, 0, :2]) or np.allclose(size, boxes[:, 1, 2:] - boxes[:, 1, :2])
+    # A window filled by one object has no background to punch.
+    assert decoy_boxes(np.array([[[0, 0, 160, 96]]] * 3, np.float32), 160, 96, rng) is None
+
+
+def test_balanced_holes_come_at_one_rate_for_both_labels_and_only_go_windows_lose_objects(tiny_dataset):
+    ds = read_dataset(tiny_dataset, splits=("train",))
+    clips = ds.clips["train"]
+    frames = cache_frames(clips, 64, 32, ds.manifest, "decode")
+    ws = WindowSet(clips, frames, ds.manifest, 3, 64, 32, intervention=True, seed=3, hole_rate=0.5)
+    holes, total = {GO: 0, STOP: 0}, {GO: 0, STOP: 0}
+    for epoch in range(40):
+        ws.set_epoch(epoch)
+        for i, w in enumerate(ws.windows):
+            item = ws[i]
+            total[w.label] += 1
+            holes[w.label] += int(item["masks"].numpy().min() == 0)
+            if w.label == STOP or len(w.track_ids) < 2:
+                assert item["removed"] == -1 and item["boxes"].shape[1] == len(w.track_ids)
+            elif item["removed"] != -1:
+                assert item["boxes"].shape[1] == len(w.track_ids) - 1
+    for label in (GO, STOP):
+        assert abs(holes[label] / total[label] - 0.5) < 0.08, (label, holes[label], total[label])

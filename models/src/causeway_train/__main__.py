@@ -43,6 +43,11 @@ def parser() -> argparse.ArgumentParser:
                     help="force training with intervention on")
     iv.add_argument("--no-intervention", dest="intervention", action="store_false",
                     help="force training with intervention off")
+    t.add_argument("--hole-rate", type=float, default=0.5,
+                   help="with intervention: chance of one hole per window whatever its label (the "
+                        "removal in an eligible go window, a background decoy otherwise)")
+    t.add_argument("--paper-algorithm", action="store_true",
+                   help="with intervention: Algorithm 1 exactly (every eligible go window, no decoys)")
     t.add_argument("--device", default=None, help="cpu or cuda (default: cuda when present)")
     t.add_argument("--log-every", type=int, default=20)
     t.add_argument("--threads", type=int, default=None, help="torch CPU threads")
@@ -84,6 +89,7 @@ def main(argv: list[str] | None = None) -> int:
                          batch_size=args.batch_size, lr=args.lr, weight_decay=args.weight_decay, seed=args.seed,
                          max_minutes=args.max_minutes, limit_clips=args.limit_clips,
                          class_weights=args.class_weights, intervention=args.intervention,
+                         hole_rate=None if args.paper_algorithm else args.hole_rate,
                          log_every=args.log_every, device=args.device, threads=args.threads,
                          model={k: v for k, v in overrides.items() if v is not None})
         metrics = train(tc, argv=["python -m causeway_train", *argv])

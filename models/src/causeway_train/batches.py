@@ -15,7 +15,7 @@ from torch.utils.data import Dataset as TorchDataset
 from tqdm import tqdm
 
 from .dataset import Clip, Manifest, Window, clip_windows, load_frames
-from .intervention import choose_removal, remove_object
+from .intervention import choose_removal, decoy_boxes, erase_box, remove_object
 
 SCALE = 1.0 / 255.0
 MEAN = (0.485, 0.456, 0.406)
@@ -36,10 +36,15 @@ def cache_frames(clips: list[Clip], width: int, height: int, manifest: Manifest,
 class WindowSet(TorchDataset):
     """Every T-frame window of some clips. With `intervention`, a `go` window with N > 1
     objects loses one object chosen uniformly, seeded by (seed, epoch, window index) so a run
-    is reproducible whatever the loader order."""
+    is reproducible whatever the loader order. That is the paper's Algorithm 1
+    (`hole_rate=None`). With `hole_rate=p` every window gets one hole with probability p,
+    whatever its label: the removal for an eligible go window, a background-only decoy
+    (`intervention.decoy_boxes`) for any other — so that "there is a hole" says nothing about
+    the label."""
 
     def __init__(self, clips: list[Clip], frames: list[np.ndarray], manifest: Manifest, t: int,
-                 width: int, height: int, intervention: bool = False, seed: int = 0):
+                 width: int, height: int, intervention: bool = False, seed: int = 0,
+                 hole_rate: float | None = None):
         self.clips, self.frames, self.t = clips, frames, t
         self.width, self.height = width, height
         self.scale = np.array(
@@ -47,6 +52,7 @@ class WindowSet(TorchDataset):
         )
         self.windows: list[Window] = [w for i, c in enumerate(clips) for w in clip_windows(c, i, t)]
         self.intervention, self.seed, self.epoch = intervention, seed, 0
+        self.hole_rate = hole_rate
 
     def __len__(self) -> int:
         return len(self.windows)
@@ -67,7 +73,20 @@ class WindowSet(TorchDataset):
         removed = -1
         if self.intervention:
             rng = np.random.default_rng([self.seed, self.epoch, i])
-            k = choose_removal(w.label, boxes.shape[1], rng)
+            if self.hole_rate is None:
+                # The paper's Algorithm 1 as written: every eligible go window, nothing else.
+                k = choose_removal(w.label, boxes.shape[1], rng)
+            elif rng.random() < self.hole_rate:
+                # Balanced: one hole with the same chance whatever the label — the removal
+                # for an eligible go window, a background decoy for any other.
+                k = choose_removal(w.label, boxes.shape[1], rng)
+                if k is None:
+                    hole = decoy_boxes(boxes, self.width, self.height, rng)
+                    if hole is not None:
+                        for f in range(self.t):
+                            erase_box(masks[f], hole[f])
+            else:
+                k = None
             if k is not None:
                 masks, boxes = remove_object(masks, boxes, k)
                 removed = w.track_ids[k]

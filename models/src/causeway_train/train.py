@@ -43,6 +43,9 @@ class TrainConfig:
     limit_clips: int | None = None  # per split, for quick runs
     class_weights: str = "balanced"  # or "none"
     intervention: bool | None = None  # None: the variant's
+    # One hole per window with this chance, whatever the label (removal or background decoy;
+    # ours). None: the paper's Algorithm 1 exactly, which leaks the label (batches.WindowSet).
+    hole_rate: float | None = 0.5
     log_every: int = 20
     device: str | None = None
     threads: int | None = None  # torch CPU threads (default: torch's, one per core)
@@ -111,7 +114,8 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
     for split in ("train", "val"):
         frames = cache_frames(ds.clips[split], cfg.input_width, cfg.input_height, m, f"decode {split}")
         sets[split] = WindowSet(ds.clips[split], frames, m, cfg.frames, cfg.input_width, cfg.input_height,
-                                intervention=(split == "train" and intervention), seed=tc.seed)
+                                intervention=(split == "train" and intervention), seed=tc.seed,
+                                hole_rate=tc.hole_rate)
     train_set, val_set = sets["train"], sets["val"]
     if len(train_set) == 0:
         raise ValueError(f"{tc.data}: no training windows of {cfg.frames} frames")
