@@ -243,12 +243,30 @@ pub(crate) fn vehicle(proj: &Proj, a: &Agent, p: Pose) -> (Vec<Shape>, Vec<(f64,
             (0.50, -0.06)
         };
         let (cx, cy) = (p.x + c * cab_off * l, p.y + s * cab_off * l);
-        let cab = box_corners(cx, cy, p.heading, l * cab_len, w * 0.88, body_top, h);
-        let sky = proj.light.sky_horizon;
+        let (cl, cw) = (l * cab_len, w * 0.88);
+        let cab = box_corners(cx, cy, p.heading, cl, cw, body_top, h);
         proj.push_box(&mut out, &cab, p.heading, dist, |f| match f {
             Face::Top => scale(col, 1.02),
-            _ => mix(GLASS, sky, 0.18),
+            _ => scale(col, 0.9),
         });
+        // Windows inset in the cabin faces, so pillars and roof keep the body colour.
+        let glass = proj.haze(
+            proj.light.lit(mix(GLASS, proj.light.sky_horizon, 0.28)),
+            dist,
+        );
+        let (z0, z1) = (body_top + 0.05, h - 0.07);
+        for (n, half_depth, u, hu) in [
+            (left, cw / 2.0, fwd, cl / 2.0 * 0.86),
+            ([-left[0], -left[1]], cw / 2.0, fwd, cl / 2.0 * 0.86),
+            (fwd, cl / 2.0, left, cw / 2.0 * 0.84),
+            ([-c, -s], cl / 2.0, left, cw / 2.0 * 0.84),
+        ] {
+            let (fx, fy) = (cx + n[0] * half_depth, cy + n[1] * half_depth);
+            if proj.faces_camera([fx, fy, (z0 + z1) / 2.0], n) {
+                let q = face_rect(fx, fy, u, n, hu, z0, z1);
+                proj.push_poly(&mut out, &q, glass, 1.0);
+            }
+        }
     }
     let hull_box = box_corners(p.x, p.y, p.heading, l, w, 0.0, h);
     (out, proj.box_hull(&hull_box))

@@ -444,6 +444,24 @@ impl<'a> Builder<'a> {
                 self.add_pedestrian(None, m, Role::Distractor);
             }
         }
+        // Pedestrians crossing the cross street on its crosswalks: they walk across the view
+        // at the junction, looking like crossers, but never enter the ego's path.
+        if let Some(i) = world.intersection {
+            for _ in 0..self.count([0, 2]) {
+                let sy = if self.chance(0.5) { 1.0 } else { -1.0 };
+                let y = sy * (hr + self.uniform(0.8, CROSSWALK_DEPTH - 0.8));
+                let from_west = self.chance(0.5);
+                let (x, heading) = if from_west {
+                    (i.x - hr - 0.6, 0.0)
+                } else {
+                    (i.x + hr + 0.6, PI)
+                };
+                let v = self.uniform(1.0, 1.5);
+                let start = self.uniform(-3.0, 7.0);
+                let m = self.walker(x, y, heading, v, start, 2.0 * hr + 1.2);
+                self.add_pedestrian(None, m, Role::Distractor);
+            }
+        }
         // Oncoming traffic.
         let oy = road.oncoming_lane_y();
         let mut placed: Vec<f64> = Vec::new();
@@ -513,6 +531,8 @@ impl<'a> Builder<'a> {
             let heading = if side < 0.0 { 0.0 } else { PI };
             self.agents[idx].trajectory =
                 Motion::stationary(x, y, heading).sample(self.dt, self.steps);
+            // Hazard lights must not give the double-parked cause away.
+            self.agents[idx].hazard_lights = self.chance(0.15);
         }
         // Cars waiting on the cross street, at most one per free approach.
         if let Some(i) = world.intersection {

@@ -47,6 +47,7 @@ pub(crate) fn build(b: &mut Builder) {
     let world = b.make_world(Some(inter), None);
     // Cross traffic passing while the ego waits.
     let mut busy = Vec::new();
+    let mut passes: Vec<(Approach, f64)> = Vec::new();
     for _ in 0..b.count([1, 3]) {
         let approach = if b.chance(0.5) {
             Approach::Northbound
@@ -54,7 +55,15 @@ pub(crate) fn build(b: &mut Builder) {
             Approach::Southbound
         };
         let t_at = t_block + b.uniform(4.0, 10.0);
-        let speed = b.uniform(7.0, 12.0);
+        // Same lane, similar speeds: keep them 3 s apart so they never overlap.
+        if passes
+            .iter()
+            .any(|(a, t): &(Approach, f64)| *a == approach && (t - t_at).abs() < 3.0)
+        {
+            continue;
+        }
+        passes.push((approach, t_at));
+        let speed = b.uniform(8.0, 11.0);
         b.cross_vehicle(xi, approach, 0.0, t_at, speed, Role::Distractor);
         busy.push(approach);
     }
