@@ -3,8 +3,10 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod bench;
 pub mod evaluate;
 pub mod import;
+pub mod infer;
 pub mod simulate;
 pub mod validate;
 
@@ -25,6 +27,10 @@ pub enum Command {
     Import(import::Args),
     /// Print the side-by-side table of every method × scenario on a split against ground truth.
     Evaluate(evaluate::Args),
+    /// Run the intervention engine over imported clips and store every forward pass.
+    Infer(infer::Args),
+    /// Measure the engine: reuse vs window by window, operators, batched vs sequential removals.
+    Bench(bench::Args),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
@@ -33,6 +39,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Validate(args) => validate::run(args),
         Command::Import(args) => import::run(args),
         Command::Evaluate(args) => evaluate::run(args),
+        Command::Infer(args) => infer::run(args),
+        Command::Bench(args) => bench::run(args),
     }
 }
 

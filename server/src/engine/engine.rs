@@ -47,7 +47,7 @@ impl Default for EngineOptions {
         Self {
             threshold: 0.5,
             batching: Batching::Batched,
-            encoder_batch: 16,
+            encoder_batch: 32,
             session: SessionOptions::default(),
         }
     }
@@ -68,12 +68,16 @@ pub struct Engine {
 }
 
 /// Work counters since the engine was loaded (or [`Engine::reset_stats`]): what reuse saves.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct EngineStats {
     /// Frames that went through the encoder (inside the monolithic graph or the split encoder).
     pub frames_encoded: u64,
     /// Removal sets that went through the temporal decoder (one row each).
     pub rows_decoded: u64,
+    /// Time inside ONNX Runtime: the monolithic graph, the split encoder, the split decoder.
+    pub monolithic: Duration,
+    pub encoder: Duration,
+    pub decoder: Duration,
 }
 
 impl Engine {
@@ -247,17 +251,22 @@ impl Engine {
         }
         self.check_operator(operator)?;
         let mut cache = FrameCache::default();
+        let plan: Vec<(WindowRef, Vec<RemovalSet>)> = self
+            .windows(clip)
+            .into_iter()
+            .map(|w| (w, removal_sets(&clip.tracks_in(w.end_frame))))
+            .collect();
         let mut passes = Vec::new();
-        for window in self.windows(clip) {
+        for (at, (window, removals)) in plan.iter().enumerate() {
             let started = Instant::now();
             cache.forget_before(window.start_frame());
-            let removals = removal_sets(&clip.tracks_in(window.end_frame));
-            let objects = WindowObjects::new(clip, window);
+            self.prefetch(clip, operator, &plan, at, &mut cache)?;
+            let objects = WindowObjects::new(clip, *window);
             let logits =
-                self.decode_window(clip, window, operator, &objects, &removals, &mut cache)?;
+                self.decode_window(clip, *window, operator, &objects, removals, &mut cache)?;
             passes.push(WindowPasses {
-                window,
-                removals,
+                window: *window,
+                removals: removals.clone(),
                 logits,
                 attention: None,
                 elapsed: started.elapsed(),
@@ -398,6 +407,7 @@ impl Engine {
         for group in groups.into_iter().filter(|g| !g.is_empty()) {
             let (frames, masks, boxes, valid) =
                 self.monolithic_batch(clip, window, operator, objects, group);
+            let run_started = Instant::now();
             let out = self.model.run_monolithic(
                 group.len(),
                 objects.len(),
@@ -406,6 +416,7 @@ impl Engine {
                 &boxes,
                 &valid,
             )?;
+            self.stats.monolithic += run_started.elapsed();
             self.stats.frames_encoded += (group.len() * window.len as usize) as u64;
             self.stats.rows_decoded += group.len() as u64;
             p.extend(out.logits);

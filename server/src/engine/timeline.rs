@@ -10,6 +10,7 @@
 
 use std::collections::{HashMap, HashSet};
 use std::rc::Rc;
+use std::time::Instant;
 
 use causeway_core::{Operator, RemovalSet, WindowRef};
 
@@ -44,7 +45,46 @@ impl FrameCache {
     }
 }
 
+/// The cache keys a window needs: for each removal set, each of its frames.
+fn window_keys(clip: &PreparedClip, window: WindowRef, removals: &[RemovalSet]) -> Vec<Vec<Key>> {
+    removals
+        .iter()
+        .map(|r| {
+            (window.start_frame()..=window.end_frame)
+                .map(|f| (f, frame_removals(clip, window, f, r)))
+                .collect()
+        })
+        .collect()
+}
+
 impl Engine {
+    /// Encodes what window `plan[at]` is missing and, while that is less than one encoder
+    /// batch, what the following windows will need too: small encoder calls cost more per
+    /// frame (measured on 2 cores: about 2.5× at batch 1 and 1.4× at batch 8, against 32), and with stride one frame a window
+    /// usually misses only its newest frame's variants.
+    pub(crate) fn prefetch(
+        &mut self,
+        clip: &PreparedClip,
+        operator: Operator,
+        plan: &[(WindowRef, Vec<RemovalSet>)],
+        at: usize,
+        cache: &mut FrameCache,
+    ) -> Result<()> {
+        let mut wanted: Vec<Key> = Vec::new();
+        let mut seen = HashSet::new();
+        for (i, (window, removals)) in plan.iter().enumerate().skip(at) {
+            if i > at && wanted.len() >= self.options.encoder_batch {
+                break;
+            }
+            for key in window_keys(clip, *window, removals).into_iter().flatten() {
+                if !cache.entries.contains_key(&key) && seen.insert(key.clone()) {
+                    wanted.push(key);
+                }
+            }
+        }
+        self.fill(clip, operator, wanted.iter(), cache)
+    }
+
     /// P(go) for each removal set on a window through the split pair, filling `cache` with
     /// whatever encodings are missing.
     pub(crate) fn decode_window(
@@ -56,16 +96,7 @@ impl Engine {
         removals: &[RemovalSet],
         cache: &mut FrameCache,
     ) -> Result<Vec<[f32; 2]>> {
-        let frames: Vec<u32> = (window.start_frame()..=window.end_frame).collect();
-        let keys: Vec<Vec<Key>> = removals
-            .iter()
-            .map(|r| {
-                frames
-                    .iter()
-                    .map(|f| (*f, frame_removals(clip, window, *f, r)))
-                    .collect()
-            })
-            .collect();
+        let keys = window_keys(clip, window, removals);
         self.fill(clip, operator, keys.iter().flatten(), cache)?;
         let Some(dims) = cache.dims else {
             return Ok(Vec::new());
@@ -95,9 +126,11 @@ impl Engine {
                 boxes.extend_from_slice(&objects.boxes);
                 valid.extend(objects.valid_for(&removals[i]));
             }
+            let run_started = Instant::now();
             let logits =
                 self.model
                     .run_decoder(size, objects.len(), dims, &maps, &ego, &boxes, &valid)?;
+            self.stats.decoder += run_started.elapsed();
             self.stats.rows_decoded += size as u64;
             p.extend(logits);
             next += size;
@@ -105,7 +138,7 @@ impl Engine {
         Ok(p)
     }
 
-    /// Encodes every key not yet in the cache, `encoder_batch` frames per call.
+    /// Encodes every key not yet in the cache, at most `encoder_batch` frames per call.
     fn fill<'k>(
         &mut self,
         clip: &PreparedClip,
@@ -135,12 +168,18 @@ impl Engine {
             missing.clone()
         };
 
-        for chunk in to_encode.chunks(self.options.encoder_batch) {
+        // Equal chunks of at most `encoder_batch`: per-frame cost falls with batch size, so
+        // 33 frames go as 17 + 16, not 32 + 1.
+        let calls = to_encode.len().div_ceil(self.options.encoder_batch);
+        let per_call = to_encode.len().div_ceil(calls.max(1)).max(1);
+        for chunk in to_encode.chunks(per_call) {
             let (mut frames, mut masks) = (Vec::new(), Vec::new());
             for (frame, removed) in chunk {
                 push_frame_input(clip, *frame, removed, operator, &mut frames, &mut masks);
             }
+            let run_started = Instant::now();
             let out = self.model.run_encoder(chunk.len(), &frames, &masks)?;
+            self.stats.encoder += run_started.elapsed();
             self.stats.frames_encoded += chunk.len() as u64;
             let dims = (out.channels, out.height, out.width);
             cache.dims = Some(dims);

@@ -1,0 +1,277 @@
+//! `causeway bench`: measured (not asserted) engine speed on real clips, every figure from one
+//! run on one machine so the ratios compare like with like:
+//! * timeline with reuse vs window-by-window evaluation, per operator;
+//! * `feature` vs `conv-mask`;
+//! * batched removals (one call, B = N + 1) vs sequential ones (N + 1 calls).
+//!
+//! Clips come straight from a data set directory (no database needed), frames decoded once
+//! before timing: the figures are inference only.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context as _, bail};
+use causeway_core::{Operator, WindowResult, io};
+
+use crate::engine::{Batching, Engine, EngineOptions, PreparedClip, Runtime, SessionOptions};
+use crate::paths;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The model's monolithic graph or its card (default: models/causeway-synth-v1.onnx).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// A data set directory (default: $CAUSEWAY_HOME/default-dataset).
+    #[arg(long)]
+    pub dataset: Option<PathBuf>,
+    /// How many clips (test split first, then val, then train).
+    #[arg(long, default_value_t = 3)]
+    pub clips: usize,
+    /// ONNX Runtime intra-op threads.
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let model_path = args.model.clone().unwrap_or_else(paths::default_model);
+    let root = args
+        .dataset
+        .clone()
+        .unwrap_or_else(paths::default_dataset_dir);
+    let runtime = Runtime::load_default()?;
+    let options = EngineOptions {
+        session: SessionOptions {
+            intra_threads: args.threads.max(1),
+        },
+        ..EngineOptions::default()
+    };
+    let mut engine = Engine::load(&runtime, &model_path, options)?;
+    if engine.model().has_attention() {
+        bail!("bench measures the intervention operators; the attention variant has none");
+    }
+    let manifest =
+        io::read_manifest(&root).with_context(|| format!("data set {}", root.display()))?;
+    let ids: Vec<_> = manifest
+        .splits
+        .test
+        .iter()
+        .chain(&manifest.splits.val)
+        .chain(&manifest.splits.train)
+        .take(args.clips.max(1))
+        .cloned()
+        .collect();
+    let mut clips = Vec::new();
+    for id in &ids {
+        let clip = io::read_clip(&root, id)?;
+        clips.push(PreparedClip::from_dataset(
+            &root,
+            clip,
+            manifest.image,
+            engine.model().card(),
+        )?);
+    }
+    let windows: usize = clips.iter().map(|c| engine.windows(c).len()).sum();
+    if windows == 0 {
+        bail!("the chosen clips have no full window");
+    }
+    println!(
+        "bench: {} ({}), {} clips, {} windows of {} frames, {} intra-op threads",
+        engine.model().name(),
+        &engine.model().sha256()[..12],
+        clips.len(),
+        windows,
+        engine.model().window_frames(),
+        args.threads.max(1)
+    );
+    // Warm-up: first runs allocate and pick kernels.
+    if let Some(first) = clips.first() {
+        let end = engine.windows(first)[0].end_frame;
+        for op in Operator::ALL {
+            engine.window(first, end, op)?;
+        }
+    }
+
+    let per_window = |d: Duration| d.as_secs_f64() * 1000.0 / windows as f64;
+    let measure = |engine: &mut Engine,
+                   label: &str,
+                   f: &dyn Fn(
+        &mut Engine,
+        &PreparedClip,
+    ) -> crate::engine::error::Result<Vec<WindowResult>>|
+     -> anyhow::Result<(f64, Vec<WindowResult>)> {
+        engine.reset_stats();
+        let cpu_started = process_cpu();
+        let started = Instant::now();
+        let mut all = Vec::new();
+        for clip in &clips {
+            all.extend(f(engine, clip)?);
+        }
+        let ms = per_window(started.elapsed());
+        let cpu_ms = match (cpu_started, process_cpu()) {
+            (Some(a), Some(b)) => format!("{:>7.1}", per_window(b.saturating_sub(a))),
+            _ => "      ?".into(),
+        };
+        let stats = engine.stats();
+        println!(
+            "  {label:<44} {ms:>7.1} ms/window wall, {cpu_ms} ms CPU  ({:.1} frames encoded, {:.1} decoder rows per window; in ONNX Runtime: monolithic {:.1}, encoder {:.1}, decoder {:.1} ms/window)",
+            stats.frames_encoded as f64 / windows as f64,
+            stats.rows_decoded as f64 / windows as f64,
+            per_window(stats.monolithic),
+            per_window(stats.encoder),
+            per_window(stats.decoder),
+        );
+        Ok((ms, all))
+    };
+
+    let mut reuse_ratio = Vec::new();
+    let mut reuse_ms = Vec::new();
+    for op in Operator::ALL {
+        engine.set_batching(Batching::Batched);
+        let (wbw, reference) = measure(
+            &mut engine,
+            &format!("{} window by window (batched)", op.as_str()),
+            &|e, c| e.timeline_window_by_window(c, op),
+        )?;
+        let (reused, timeline) = measure(
+            &mut engine,
+            &format!("{} timeline with reuse", op.as_str()),
+            &|e, c| e.timeline(c, op),
+        )?;
+        println!(
+            "    max |ΔP(go)| reuse vs window by window: {:.2e}",
+            max_difference(&reference, &timeline)
+        );
+        reuse_ratio.push((op, wbw / reused));
+        reuse_ms.push((op, reused, wbw));
+    }
+    engine.set_batching(Batching::Sequential);
+    let (sequential, _) = measure(
+        &mut engine,
+        "conv-mask window by window (sequential)",
+        &|e, c| e.timeline_window_by_window(c, Operator::ConvMask),
+    )?;
+    engine.set_batching(Batching::Batched);
+    let batched = reuse_ms
+        .iter()
+        .find(|(op, _, _)| *op == Operator::ConvMask)
+        .map(|(_, _, wbw)| *wbw)
+        .unwrap_or(f64::NAN);
+    let ms_of = |want: Operator, reused: bool| {
+        reuse_ms
+            .iter()
+            .find(|(op, _, _)| *op == want)
+            .map(|(_, r, w)| if reused { *r } else { *w })
+            .unwrap_or(f64::NAN)
+    };
+
+    let (encoder_ms, decoder_ms) = graph_costs(&mut engine)?;
+    println!(
+        "  encoder {encoder_ms:.2} ms per frame (batch 32); decoder {decoder_ms:.2} ms per removal set (batch 5, N = 4)"
+    );
+    println!("ratios (higher = the first is slower):");
+    for (op, ratio) in &reuse_ratio {
+        println!("  {}: window by window / reuse = {ratio:.2}×", op.as_str());
+    }
+    println!(
+        "  conv-mask / feature, window by window = {:.2}×; with reuse = {:.2}×",
+        ms_of(Operator::ConvMask, false) / ms_of(Operator::Feature, false),
+        ms_of(Operator::ConvMask, true) / ms_of(Operator::Feature, true)
+    );
+    println!(
+        "  sequential / batched removals (conv-mask, window by window) = {:.2}×",
+        sequential / batched
+    );
+    Ok(())
+}
+
+fn max_difference(a: &[WindowResult], b: &[WindowResult]) -> f32 {
+    a.iter()
+        .zip(b)
+        .flat_map(|(x, y)| {
+            let factual = (x.factual_p_go.unwrap_or(0.0) - y.factual_p_go.unwrap_or(0.0)).abs();
+            x.scores
+                .iter()
+                .zip(&y.scores)
+                .map(|(s, t)| (s.p_go_removed - t.p_go_removed).abs())
+                .chain(std::iter::once(factual))
+                .collect::<Vec<_>>()
+        })
+        .fold(0.0, f32::max)
+}
+
+/// Where a window's time goes: the encoder per frame and the decoder per removal set, on
+/// zero inputs of the card's sizes (cost does not depend on the values). With reuse, the
+/// timeline still pays one decoder row per removal set and window, which bounds its speed-up.
+fn graph_costs(engine: &mut Engine) -> anyhow::Result<(f64, f64)> {
+    let card = engine.model().card().clone();
+    let (t, h, w) = (
+        card.window.frames as usize,
+        card.input.height as usize,
+        card.input.width as usize,
+    );
+    let model = engine.model_mut();
+    let rounds = 5;
+    let mut encoder_ms = f64::NAN;
+    let mut encoded = None;
+    let mut by_batch = Vec::new();
+    for batch in [1usize, 4, 8, 16, 32] {
+        let (frames, masks) = (vec![0f32; batch * 3 * h * w], vec![1f32; batch * h * w]);
+        encoded = Some(model.run_encoder(batch, &frames, &masks)?);
+        let started = Instant::now();
+        for _ in 0..rounds {
+            model.run_encoder(batch, &frames, &masks)?;
+        }
+        let ms = started.elapsed().as_secs_f64() * 1000.0 / (rounds * batch) as f64;
+        by_batch.push(format!("{batch}: {ms:.2}"));
+        if batch == 32 {
+            encoder_ms = ms;
+        }
+    }
+    println!(
+        "  encoder ms per frame by batch size: {}",
+        by_batch.join(", ")
+    );
+    let encoded = encoded.context("no encoder run")?;
+
+    let (b, n) = (5, 4);
+    let dims = (encoded.channels, encoded.height, encoded.width);
+    let maps = vec![0f32; b * t * dims.0 * dims.1 * dims.2];
+    let ego = vec![0f32; b * t * dims.0];
+    let boxes: Vec<f32> = (0..b * t * n)
+        .flat_map(|_| [10.0, 10.0, 50.0, 40.0])
+        .collect();
+    let valid = vec![1f32; b * n];
+    model.run_decoder(b, n, dims, &maps, &ego, &boxes, &valid)?;
+    let started = Instant::now();
+    for _ in 0..rounds {
+        model.run_decoder(b, n, dims, &maps, &ego, &boxes, &valid)?;
+    }
+    let decoder_ms = started.elapsed().as_secs_f64() * 1000.0 / (rounds * b) as f64;
+
+    // The same work through the monolithic graph, to compare with encoder × B·T + decoder × B.
+    let (frames, masks) = (vec![0f32; b * t * 3 * h * w], vec![1f32; b * t * h * w]);
+    model.run_monolithic(b, n, &frames, &masks, &boxes, &valid)?;
+    let started = Instant::now();
+    for _ in 0..rounds {
+        model.run_monolithic(b, n, &frames, &masks, &boxes, &valid)?;
+    }
+    let monolithic_ms = started.elapsed().as_secs_f64() * 1000.0 / rounds as f64;
+    println!(
+        "  monolithic B = {b}, N = {n}: {monolithic_ms:.1} ms; split pair for the same: {:.1} ms (encoder at batch 32 × {}, decoder × {b})",
+        encoder_ms * (b * t) as f64 + decoder_ms * b as f64,
+        b * t
+    );
+    Ok((encoder_ms, decoder_ms))
+}
+
+/// CPU time of this process, all threads (user + system), from `/proc/self/stat`: the wall
+/// clock of a shared 2-core machine depends on what else runs, CPU time much less. `None`
+/// where `/proc` is absent. Assumes the kernel's USER_HZ of 100 (every Linux we run on).
+fn process_cpu() -> Option<Duration> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: u64 = fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
+    Some(Duration::from_millis(ticks * 10))
+}
