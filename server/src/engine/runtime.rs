@@ -16,13 +16,12 @@ use std::sync::Mutex;
 use ort::environment::Environment;
 
 use super::error::{EngineError, Result};
+use crate::paths;
 
 /// The ONNX Runtime release the engine is built and tested against (ort 2.0.0-rc.15, API 31).
 pub const ORT_VERSION: &str = "1.31.1";
 /// Environment variable naming the library file explicitly.
-pub const ORT_DYLIB_ENV: &str = "ORT_DYLIB_PATH";
-/// Where `scripts/setup runtime` installs the wheel, relative to `$CAUSEWAY_HOME`.
-const WHEEL_LIBRARY: &str = "onnxruntime/onnxruntime/capi/libonnxruntime.so.1.31.1";
+pub const ORT_DYLIB_ENV: &str = paths::ORT_DYLIB_ENV;
 
 /// How to get the library, for error messages.
 pub const INSTALL_HINT: &str = "install it with `scripts/setup runtime` (or `pip install --target .causeway/onnxruntime onnxruntime==1.31.1`), or point ORT_DYLIB_PATH at libonnxruntime.so";
@@ -139,16 +138,14 @@ pub fn locate() -> Result<PathBuf> {
         })
 }
 
+/// [`paths::onnxruntime_dylib`]'s place, then the same under this source tree's root (so tests
+/// and `cargo run` from a crate directory find the checkout's install).
 fn default_candidates() -> Vec<PathBuf> {
-    let home = std::env::var_os("CAUSEWAY_HOME")
-        .filter(|p| !p.is_empty())
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(".causeway"));
     let source_root = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("..")
         .join(".causeway");
-    let mut candidates = vec![home.join(WHEEL_LIBRARY)];
-    let in_tree = source_root.join(WHEEL_LIBRARY);
+    let mut candidates = vec![paths::causeway_home().join(paths::ONNXRUNTIME_UNDER_HOME)];
+    let in_tree = source_root.join(paths::ONNXRUNTIME_UNDER_HOME);
     if !candidates.contains(&in_tree) {
         candidates.push(in_tree);
     }
