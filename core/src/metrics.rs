@@ -10,9 +10,11 @@
 //!   and has behaviour `stop`, in a clip with a non-empty ground-truth risk object set, at least
 //!   one member of which has a box in that last frame (without one there is nothing to
 //!   compare a box with, so the window is no sample).
-//! * **Acc_θ** = correct samples / samples. The prediction is the method's top-scored track
-//!   ([`top_scored`]: the paper's Algorithm 3 returns `argmax_k P(go | k removed)` for every
-//!   stop window, with no threshold). Correct when IoU(predicted track's box in the last frame,
+//! * **Acc_θ** = correct samples / samples. The prediction is the window's `predicted` track;
+//!   for the intervention model, when `predicted` is `None`, its top-scored track ([`top_scored`]:
+//!   the paper's Algorithm 3 returns `argmax_k P(go | k removed)` for every stop window, with no
+//!   threshold). A baseline that predicts nothing has abstained and is wrong, whatever its
+//!   scores. Correct when IoU(predicted track's box in the last frame,
 //!   ground-truth box) > θ; for a `multi_cause` set, when that holds for *any* member. No result,
 //!   no score, or a predicted track without a box in the last frame: wrong. Reported Acc@0.5,
 //!   Acc@0.75 and mAcc = mean of Acc_θ over θ ∈ {0.50, 0.55, …, 0.95}.
@@ -263,7 +265,12 @@ impl Tally {
                     self.samples += 1;
                     if let Some(found) = found {
                         self.samples_with_result += 1;
-                        let predicted_box = top_scored(&found.scores)
+                        let predicted_box = found
+                            .predicted
+                            .or_else(|| match rule {
+                                FlagRule::Intervention { .. } => top_scored(&found.scores),
+                                FlagRule::Predicted => None,
+                            })
                             .and_then(|t| tracks.get(&t)?.box_at(window.end_frame))
                             .map(|b| b.bbox);
                         if let Some(predicted_box) = predicted_box {

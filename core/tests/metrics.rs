@@ -302,6 +302,40 @@ fn a_baseline_is_judged_by_its_predicted_track() {
 }
 
 #[test]
+fn a_baseline_that_predicts_nothing_is_wrong_whatever_its_scores() {
+    let clip = crossing_clip();
+    // Scores favour the true track 1, but the baseline abstains (`predicted: None`).
+    let results: Vec<WindowResult> = (3..=4)
+        .map(|end| result("crossing", end, None, &[(1, 0.0), (2, 0.0), (3, 0.0)], None))
+        .collect();
+    let m = metrics::evaluate(
+        std::slice::from_ref(&clip),
+        &results,
+        3,
+        FlagRule::Predicted,
+    )
+    .remove(&Scenario::CrossingVehicle)
+    .expect("the clip's scenario");
+    assert_eq!(m.acc_50, Some(0.0));
+    // The model, by contrast, is judged by its arg max even when nothing crosses the threshold.
+    let results: Vec<WindowResult> = (3..=4)
+        .map(|end| {
+            result(
+                "crossing",
+                end,
+                Some(0.1),
+                &[(1, 0.4), (2, 0.2), (3, 0.3)],
+                None,
+            )
+        })
+        .collect();
+    let m = metrics::evaluate(std::slice::from_ref(&clip), &results, 3, MODEL)
+        .remove(&Scenario::CrossingVehicle)
+        .expect("the clip's scenario");
+    assert_eq!(m.acc_50, Some(1.0));
+}
+
+#[test]
 fn missing_predictions_count_as_wrong_not_as_undefined() {
     let clip = crossing_clip();
     let m = metrics::evaluate(std::slice::from_ref(&clip), &[], 3, MODEL)

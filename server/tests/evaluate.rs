@@ -207,6 +207,22 @@ fn the_table_shows_the_hand_computed_numbers_per_method_and_scenario() {
     assert!(m("go", "acc_50").is_null(), "no ground truth in a go clip");
     assert!(approx(&m("go", "go_stop_accuracy"), 0.5));
 
+    // The baselines are computed from the clips on every window, with no P(go).
+    for baseline in ["random", "range", "ttc"] {
+        assert!(
+            approx(
+                &metric(&json, baseline, "crossing_vehicle", "coverage"),
+                1.0
+            ),
+            "{baseline}"
+        );
+        assert!(metric(&json, baseline, "crossing_vehicle", "go_stop_accuracy").is_null());
+        assert!(
+            metric(&json, baseline, "go", "false_alarm").is_number(),
+            "{baseline}"
+        );
+    }
+
     // rgb-mask covers window 3 only (correct at every θ); window 4 has no result: wrong.
     let rgb = |name| metric(&json, "tiny rgb-mask", "crossing_vehicle", name);
     assert!(approx(&rgb("coverage"), 0.5));

@@ -61,13 +61,15 @@ pub struct PreparedDataset {
     pub clips: Vec<(Split, Clip)>,
 }
 
-/// Validates the data set at `dir` with [`causeway_core::validate`] and reads it. A data set with
-/// any problem is refused with the validator's list, one problem per line.
+/// Validates the data set at `dir` exactly as `causeway validate` does (every rule of
+/// [`causeway_core::validate`], image headers included) and reads it. A data set with any
+/// problem is refused with the validator's list, one problem per line.
 pub fn prepare(dir: &Path) -> anyhow::Result<PreparedDataset> {
     let root = dir
         .canonicalize()
         .with_context(|| format!("cannot import {}: no such directory", dir.display()))?;
-    let report = causeway_core::validate::validate_dataset(&root);
+    // The very function behind `causeway validate`, so the two can never disagree.
+    let report = crate::cli::validate::validate(&root, true);
     if !report.is_ok() {
         let lines: Vec<String> = report.problems.iter().map(|p| format!("  {p}")).collect();
         anyhow::bail!(

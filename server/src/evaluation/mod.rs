@@ -29,7 +29,11 @@ pub mod render;
 pub type BaselineFn = fn(&Clip, WindowRef) -> WindowResult;
 
 /// The baselines every table shows, by name. Adding one is one line here.
-pub const BASELINES: &[(&str, BaselineFn)] = &[];
+pub const BASELINES: &[(&str, BaselineFn)] = &[
+    ("random", crate::baselines::random),
+    ("range", crate::baselines::range),
+    ("ttc", crate::baselines::ttc),
+];
 
 /// What to evaluate.
 #[derive(Debug, Clone)]
