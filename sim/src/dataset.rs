@@ -259,16 +259,43 @@ fn write_clip(out: &Path, output: &clip::ClipOutput) -> anyhow::Result<(usize, u
     Ok((clip.frames.len(), stops, output.attempts))
 }
 
-/// `--bench`: generates `clips` clips on the current thread without writing anything and
-/// returns (frames, seconds) — render + simulate + encode, per core.
-pub fn bench(clips: usize, seed: u64, config: &SimConfig) -> anyhow::Result<(usize, f64)> {
+/// What `--bench` measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BenchReport {
+    pub frames: usize,
+    pub wall_s: f64,
+    /// CPU time of the benchmarking thread, where the OS reports it (Linux); on a shared
+    /// machine this, not wall time, is the per-core cost.
+    pub cpu_s: Option<f64>,
+}
+
+/// Nanoseconds this thread has run on a CPU (Linux `schedstat`), if available.
+fn thread_cpu_seconds() -> Option<f64> {
+    let text = fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns / 1e9)
+}
+
+/// `--bench`: generates `clips` clips on the current thread without writing anything —
+/// simulate + counterfactuals + render + encode, i.e. the per-core cost of a frame.
+pub fn bench(clips: usize, seed: u64, config: &SimConfig) -> anyhow::Result<BenchReport> {
     config.check()?;
     let scenarios = assign_scenarios(clips, seed, config);
+    let cpu0 = thread_cpu_seconds();
     let started = Instant::now();
     let mut frames = 0;
     for (i, s) in scenarios.iter().enumerate() {
         let out = clip::generate_clip(config, seed, i, *s, ClipOptions::default())?;
         frames += out.jpegs.len();
     }
-    Ok((frames, started.elapsed().as_secs_f64()))
+    let wall_s = started.elapsed().as_secs_f64();
+    let cpu_s = match (cpu0, thread_cpu_seconds()) {
+        (Some(a), Some(b)) if b > a => Some(b - a),
+        _ => None,
+    };
+    Ok(BenchReport {
+        frames,
+        wall_s,
+        cpu_s,
+    })
 }

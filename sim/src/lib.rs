@@ -37,4 +37,4 @@ pub mod scenario;
 pub mod world;
 
 pub use config::{DEFAULT_CONFIG_TOML, SimConfig};
-pub use dataset::{GenerateOptions, Summary, bench, generate};
+pub use dataset::{BenchReport, GenerateOptions, Summary, bench, generate};

@@ -46,12 +46,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     if args.bench {
         let clips = args.clips.clamp(1, 10_000);
-        let (frames, seconds) = causeway_sim::bench(clips, args.seed, &config)?;
-        let fps = frames as f64 / seconds.max(1e-9);
-        println!(
-            "bench: {frames} frames in {seconds:.2} s on 1 core = {fps:.1} frames/s per core ({}x{}, simulate+render+encode)",
-            config.camera.width, config.camera.height
-        );
+        let r = causeway_sim::bench(clips, args.seed, &config)?;
+        let (w, h) = (config.camera.width, config.camera.height);
+        let wall_fps = r.frames as f64 / r.wall_s.max(1e-9);
+        match r.cpu_s {
+            Some(cpu) => println!(
+                "bench: {} frames ({w}x{h}, simulate+counterfactuals+render+encode) on 1 thread: \
+                 {:.1} frames/s per core of CPU time ({cpu:.2} s CPU), {wall_fps:.1} frames/s wall ({:.2} s)",
+                r.frames,
+                r.frames as f64 / cpu.max(1e-9),
+                r.wall_s
+            ),
+            None => println!(
+                "bench: {} frames ({w}x{h}, simulate+counterfactuals+render+encode) on 1 thread: \
+                 {wall_fps:.1} frames/s per core ({:.2} s wall)",
+                r.frames, r.wall_s
+            ),
+        }
         return Ok(());
     }
     let out = args.out.context("--out is required")?;
