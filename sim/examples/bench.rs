@@ -6,10 +6,7 @@ fn main() -> anyhow::Result<()> {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(30);
-    let (frames, secs) = causeway_sim::bench(clips, 7, &causeway_sim::SimConfig::default())?;
-    println!(
-        "{frames} frames in {secs:.2} s = {:.1} frames/s per core",
-        frames as f64 / secs
-    );
+    let r = causeway_sim::bench(clips, 7, &causeway_sim::SimConfig::default())?;
+    println!("{r:?}: {:.1} frames/s wall", r.frames as f64 / r.wall_s);
     Ok(())
 }
