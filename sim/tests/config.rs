@@ -43,3 +43,27 @@ fn the_manifest_records_the_full_config() {
     let back: SimConfig = serde_json::from_value(g.config).expect("the JSON config reads back");
     assert_eq!(back, cfg);
 }
+
+#[test]
+fn the_shifted_test_set_config_is_one_file_away() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/shifted.toml");
+    let cfg = SimConfig::from_file(&path).expect("shifted.toml parses");
+    assert_eq!(cfg.camera.hfov_deg, 70.0);
+    assert!(cfg.lighting.brightness_max < SimConfig::default().lighting.brightness_min + 0.2);
+    assert_eq!(cfg.traffic.density, 2.0);
+    let dir = tempfile::tempdir().expect("temp dir");
+    let summary = causeway_sim::generate(
+        dir.path(),
+        7,
+        99,
+        &cfg,
+        causeway_sim::GenerateOptions::default(),
+    )
+    .expect("a shifted set generates");
+    assert_eq!(summary.clips, 7);
+    let m = causeway_core::io::read_manifest(dir.path()).expect("manifest");
+    assert!(
+        (m.camera.extrinsics.pitch_deg - 3.5).abs() < 1e-9,
+        "the camera used is recorded"
+    );
+}
