@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod bench;
+pub mod demo;
 pub mod evaluate;
 pub mod import;
 pub mod infer;
@@ -19,6 +20,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// The whole chain on the embedded default: simulate, import, infer, evaluate.
+    Demo(demo::Args),
     /// Render a synthetic data set of dash-cam clips with counterfactual ground truth.
     Simulate(simulate::Args),
     /// Check a data set directory against the dataset contract; lists every problem found.
@@ -35,6 +38,7 @@ pub enum Command {
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Demo(args) => demo::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Validate(args) => validate::run(args),
         Command::Import(args) => import::run(args),
