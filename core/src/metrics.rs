@@ -13,15 +13,16 @@
 //! * **Acc_θ** = correct samples / samples. The prediction is the window's `predicted` track;
 //!   for the intervention model, when `predicted` is `None`, its top-scored track ([`top_scored`]:
 //!   the paper's Algorithm 3 returns `argmax_k P(go | k removed)` for every stop window, with no
-//!   threshold). A baseline that predicts nothing has abstained and is wrong, whatever its
-//!   scores. Correct when IoU(predicted track's box in the last frame,
+//!   threshold), and likewise for the attention selector (its most attended track). A baseline
+//!   that predicts nothing has abstained and is wrong, whatever its scores. Correct when IoU(predicted track's box in the last frame,
 //!   ground-truth box) > θ; for a `multi_cause` set, when that holds for *any* member. No result,
 //!   no score, or a predicted track without a box in the last frame: wrong. Reported Acc@0.5,
 //!   Acc@0.75 and mAcc = mean of Acc_θ over θ ∈ {0.50, 0.55, …, 0.95}.
 //! * **Flagged** tracks of a window ([`FlagRule`]): for the intervention model, tracks whose
 //!   removal turns the model's `stop` into `go` (factual P(go) ≤ threshold and
 //!   P(go | k removed) above it: RiskBench's BCP rule without its extra margin); for baselines
-//!   and the attention selector, their `predicted` track.
+//!   and the attention selector, their `predicted` track (the attention selector predicts
+//!   nothing where its model says go).
 //! * **F1** (RiskBench): over every (window, track present in the window) pair of the clips with
 //!   a ground-truth risk set; positive = a ground-truth risk track in a ground-truth stop window
 //!   (last frame labelled and `stop`). TP/FP/FN count flagged vs positive pairs over *all*
@@ -157,8 +158,12 @@ pub fn present_tracks(clip: &Clip, window: WindowRef) -> Vec<TrackId> {
 pub enum FlagRule {
     /// The intervention model: flagged = removal flips stop to go; frees = P(go | removed) > threshold.
     Intervention { threshold: f32 },
-    /// Baselines and the attention selector: flagged = frees = the predicted track.
+    /// Baselines: flagged = frees = the predicted track; no prediction is wrong for Acc.
     Predicted,
+    /// The attention selector: flagged = frees = the predicted track (none when its model
+    /// already says go), but Acc ranks by score even then, as the paper's attention baseline
+    /// picks the most attended object in every stop window.
+    Ranked,
 }
 
 impl FlagRule {
@@ -168,7 +173,7 @@ impl FlagRule {
                 result.factual_p_go.is_some_and(|p| p <= threshold)
                     && score_of(result, track).is_some_and(|s| s > threshold)
             }
-            FlagRule::Predicted => result.predicted == Some(track),
+            FlagRule::Predicted | FlagRule::Ranked => result.predicted == Some(track),
         }
     }
 
@@ -176,7 +181,7 @@ impl FlagRule {
     fn frees(self, result: &WindowResult, track: TrackId) -> Option<bool> {
         match self {
             FlagRule::Intervention { threshold } => score_of(result, track).map(|s| s > threshold),
-            FlagRule::Predicted => Some(result.predicted == Some(track)),
+            FlagRule::Predicted | FlagRule::Ranked => Some(result.predicted == Some(track)),
         }
     }
 }
@@ -268,7 +273,9 @@ impl Tally {
                         let predicted_box = found
                             .predicted
                             .or_else(|| match rule {
-                                FlagRule::Intervention { .. } => top_scored(&found.scores),
+                                FlagRule::Intervention { .. } | FlagRule::Ranked => {
+                                    top_scored(&found.scores)
+                                }
                                 FlagRule::Predicted => None,
                             })
                             .and_then(|t| tracks.get(&t)?.box_at(window.end_frame))
@@ -324,7 +331,7 @@ impl Tally {
                 ) {
                     let threshold = match rule {
                         FlagRule::Intervention { threshold } => threshold,
-                        FlagRule::Predicted => DEFAULT_THRESHOLD,
+                        FlagRule::Predicted | FlagRule::Ranked => DEFAULT_THRESHOLD,
                     };
                     self.go_stop_windows += 1;
                     if (p > threshold) == (frame.behaviour == Behaviour::Go) {

@@ -336,6 +336,43 @@ fn a_baseline_that_predicts_nothing_is_wrong_whatever_its_scores() {
 }
 
 #[test]
+fn the_attention_selector_is_ranked_for_accuracy_but_flags_only_where_its_model_stops() {
+    let clip = crossing_clip();
+    // Window 3: the model says stop and attends track 1 most (predicted 1).
+    // Window 4: the model says go, so no prediction, but track 3 is the most attended.
+    let results = vec![
+        result(
+            "crossing",
+            3,
+            Some(0.2),
+            &[(1, 0.6), (2, 0.3), (3, 0.1)],
+            Some(1),
+        ),
+        result(
+            "crossing",
+            4,
+            Some(0.9),
+            &[(1, 0.2), (2, 0.3), (3, 0.5)],
+            None,
+        ),
+    ];
+    let m = metrics::evaluate(std::slice::from_ref(&clip), &results, 3, FlagRule::Ranked)
+        .remove(&Scenario::CrossingVehicle)
+        .expect("the clip's scenario");
+    // Acc@0.5: both correct (track 3's IoU with the truth is ≈ 0.538); Acc@0.75: window 3 only.
+    assert!(close(m.acc_50, 1.0) && close(m.acc_75, 0.5), "{m:?}");
+    // Flags: track 1 in window 3 only: TP 1, FN 1 (window 4), no FP.
+    assert_eq!(
+        (
+            m.counts.true_positives,
+            m.counts.false_positives,
+            m.counts.false_negatives
+        ),
+        (1, 0, 1)
+    );
+}
+
+#[test]
 fn missing_predictions_count_as_wrong_not_as_undefined() {
     let clip = crossing_clip();
     let m = metrics::evaluate(std::slice::from_ref(&clip), &[], 3, MODEL)

@@ -202,6 +202,59 @@ async fn window_results_gather_the_factual_run_and_every_single_removal() {
 }
 
 #[tokio::test]
+async fn an_attention_model_predicts_its_most_attended_track_only_where_it_says_stop() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let (db, clip, dataset) = imported(&tmp).await;
+    let sha = "a".repeat(64);
+    for (end, p_go, attention) in [
+        (3, 0.2, vec![(1, 0.7), (3, 0.3)]),
+        (4, 0.9, vec![(1, 0.1), (3, 0.9)]),
+    ] {
+        let k = ResultKey {
+            clip,
+            window: WindowRef {
+                end_frame: end,
+                len: 3,
+            },
+            model_sha256: sha.clone(),
+            operator: Operator::ConvMask,
+            removed: RemovalSet::factual(),
+        };
+        let r = StoredResult {
+            attention: Some(
+                attention
+                    .into_iter()
+                    .map(|(t, w)| (TrackId(t), w))
+                    .collect(),
+            ),
+            ..stored(p_go)
+        };
+        assert!(results::put(db.pool(), &k, &r).await.expect("put"));
+    }
+    let got = results::attention_results(db.pool(), dataset, &sha, None)
+        .await
+        .expect("attention results");
+    assert_eq!(got.len(), 2);
+    assert_eq!(got[0].predicted, Some(TrackId(1)));
+    assert_eq!(
+        got[0]
+            .scores
+            .iter()
+            .map(|s| s.p_go_removed)
+            .collect::<Vec<_>>(),
+        vec![0.7, 0.3]
+    );
+    assert_eq!(got[1].predicted, None, "the model says go");
+    let methods = results::stored_methods(db.pool(), dataset)
+        .await
+        .expect("methods");
+    assert_eq!(methods.len(), 1);
+    assert!(methods[0].has_attention);
+    assert_eq!(methods[0].windows, 2);
+    db.close().await;
+}
+
+#[tokio::test]
 async fn a_review_label_is_kept_apart_from_ground_truth_with_every_change_audited() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let (db, clip, _) = imported(&tmp).await;

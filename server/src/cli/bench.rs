@@ -30,6 +30,9 @@ pub struct Args {
     /// ONNX Runtime intra-op threads.
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
+    /// Let idle ONNX Runtime threads busy-wait (off by default; see `SessionOptions::spin`).
+    #[arg(long)]
+    pub spin: bool,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -42,6 +45,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let options = EngineOptions {
         session: SessionOptions {
             intra_threads: args.threads.max(1),
+            spin: args.spin,
         },
         ..EngineOptions::default()
     };

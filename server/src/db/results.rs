@@ -346,8 +346,8 @@ pub async fn window_results(
 
 /// The attention selector: one [`WindowResult`] per window with a factual result carrying
 /// attention weights (any operator; the factual run does not depend on it). `scores` are the
-/// attention weights and `predicted` the most attended track (the paper's baseline, which does
-/// not look at P(go)).
+/// attention weights and `predicted` the most attended track, or `None` where the model's
+/// factual P(go) is above [`DEFAULT_THRESHOLD`] (as for the intervention model).
 pub async fn attention_results(
     exec: impl Executor<'_, Database = Sqlite>,
     dataset: DatasetId,
@@ -367,8 +367,14 @@ pub async fn attention_results(
                 })
                 .collect();
             scores.sort_by_key(|s| s.track);
+            // Like the model's contract: no risk object where the model already says go.
+            let says_go = rows.factual.is_some_and(|p| p > DEFAULT_THRESHOLD);
             Some(WindowResult {
-                predicted: metrics::top_scored(&scores),
+                predicted: if says_go {
+                    None
+                } else {
+                    metrics::top_scored(&scores)
+                },
                 clip,
                 window,
                 factual_p_go: rows.factual,

@@ -19,11 +19,18 @@ use super::runtime::{Runtime, panic_message};
 pub struct SessionOptions {
     /// ONNX Runtime intra-op threads per session.
     pub intra_threads: usize,
+    /// Let idle intra-op threads busy-wait for the next operator. Off by default: a model has
+    /// up to three sessions, each with its own pool, and the split pair alternates between
+    /// two of them — a spinning idle pool steals the cores the working one needs.
+    pub spin: bool,
 }
 
 impl Default for SessionOptions {
     fn default() -> Self {
-        Self { intra_threads: 2 }
+        Self {
+            intra_threads: 2,
+            spin: false,
+        }
     }
 }
 
@@ -397,6 +404,11 @@ fn open_graph(
                 .with_optimization_level(GraphOptimizationLevel::Level3)
                 .map_err(|e| e.to_string())?
                 .with_intra_threads(options.intra_threads)
+                .map_err(|e| e.to_string())?
+                .with_config_entry(
+                    "session.intra_op.allow_spinning",
+                    if options.spin { "1" } else { "0" },
+                )
                 .map_err(|e| e.to_string())?;
             builder
                 .commit_from_memory(&bytes)

@@ -172,7 +172,7 @@ pub async fn evaluate(db: &Db, options: &Options) -> anyhow::Result<Table> {
                 kind: MethodKind::Attention,
                 model_sha256: Some(method.model_sha256.clone()),
                 operator: None,
-                scenarios: metrics::evaluate(&clips, &results, window_len, FlagRule::Predicted),
+                scenarios: metrics::evaluate(&clips, &results, window_len, FlagRule::Ranked),
             });
         } else {
             let results = db::results::window_results(
