@@ -298,3 +298,39 @@ fn a_window_that_does_not_fit_the_clip_is_an_error_not_a_panic() {
         assert!(err.to_string().contains("no window ends at frame"), "{err}");
     }
 }
+
+#[test]
+fn a_window_whose_last_frame_has_no_objects_gets_a_factual_score_and_no_risk_object() {
+    let mut engine = engine(EngineOptions::default());
+    let mut clip = engine_support::test_clip();
+    for track in &mut clip.tracks {
+        track.boxes.retain(|b| b.frame != 7);
+    }
+    let images = engine_support::test_images(&clip);
+    let clip = causeway::engine::PreparedClip::from_images(
+        clip,
+        engine_support::IMAGE,
+        images,
+        engine.model().card(),
+    )
+    .expect("prepares");
+    for operator in Operator::ALL {
+        let result = engine
+            .window(&clip, 7, operator)
+            .expect("an empty object list still runs");
+        assert!(result.scores.is_empty(), "{}", operator.as_str());
+        assert!(
+            result
+                .factual_p_go
+                .is_some_and(|p| (0.0..=1.0).contains(&p))
+        );
+        assert_eq!(result.predicted, None);
+        let timeline = engine.timeline(&clip, operator).expect("timeline");
+        assert_eq!(
+            timeline.last().expect("windows"),
+            &result,
+            "{}",
+            operator.as_str()
+        );
+    }
+}
