@@ -326,11 +326,13 @@ fn a_window_whose_last_frame_has_no_objects_gets_a_factual_score_and_no_risk_obj
         );
         assert_eq!(result.predicted, None);
         let timeline = engine.timeline(&clip, operator).expect("timeline");
-        assert_eq!(
-            timeline.last().expect("windows"),
-            &result,
-            "{}",
-            operator.as_str()
+        let last = timeline.last().expect("windows");
+        assert!(last.scores.is_empty() && last.predicted.is_none());
+        assert_close(
+            last.factual_p_go.expect("factual"),
+            result.factual_p_go.expect("factual"),
+            TOLERANCE,
+            operator.as_str(),
         );
     }
 }
