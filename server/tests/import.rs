@@ -228,9 +228,15 @@ fn a_changed_dataset_is_refused_without_replace_and_replaced_with_it() {
 
     crossing.frames[0].ego.speed_mps = 7.5;
     causeway_core::io::write_clip(&data, &crossing).expect("rewrite clip.json");
+    let before = snapshot(tmp.path());
     let out = causeway(tmp.path(), &["import", dir_arg, "--db", db_arg]);
     assert!(!out.status.success(), "a changed data set must be refused");
     assert!(stderr(&out).contains("--replace"), "{}", stderr(&out));
+    assert_eq!(
+        snapshot(tmp.path()),
+        before,
+        "a refused import leaves the database as it was"
+    );
 
     let out = causeway(
         tmp.path(),

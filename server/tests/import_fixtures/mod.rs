@@ -7,9 +7,9 @@ use std::process::{Command, Output};
 
 use causeway_core::io;
 use causeway_core::{
-    Behaviour, Camera, Category, Cause, Clip, ClipId, Counterfactual, DatasetManifest, EgoState,
-    Extrinsics, Frame, FrameRange, ImageSize, Intrinsics, Scenario, Split, Splits, Track, TrackBox,
-    TrackId,
+    Behaviour, BevAgent, Camera, Category, Cause, Clip, ClipId, Counterfactual, DatasetManifest,
+    EgoState, Extrinsics, Frame, FrameRange, ImageSize, Intrinsics, Scenario, Split, Splits, Track,
+    TrackBox, TrackId,
 };
 
 pub const WIDTH: u32 = 64;
@@ -111,7 +111,7 @@ fn counterfactual(track: u32, frames: usize, ego_still_stops: bool) -> Counterfa
 /// (IoU 70/130) are distractors. The counterfactuals agree: only removing 1 frees the ego.
 pub fn crossing_clip(name: &str) -> Clip {
     use Behaviour::{Go, Stop};
-    Clip {
+    let mut clip = Clip {
         id: id(name),
         scenario: Scenario::CrossingVehicle,
         cause: Cause::Object,
@@ -132,7 +132,24 @@ pub fn crossing_clip(name: &str) -> Clip {
             counterfactual(2, 5, true),
             counterfactual(3, 5, true),
         ],
+    };
+    // A bird's-eye view listing every track in every frame (the validator wants all or none).
+    for f in &mut clip.frames {
+        f.bev = (1..=3)
+            .map(|t| BevAgent {
+                id: TrackId(t),
+                category: Category::Vehicle,
+                x_m: 10.0 + f64::from(t) - f64::from(f.index) * 0.5,
+                y_m: f64::from(t) * 1.5,
+                heading_rad: std::f64::consts::PI,
+                speed_mps: 3.25,
+                length_m: 4.5,
+                width_m: 1.8,
+                height_m: 1.5,
+            })
+            .collect();
     }
+    clip
 }
 
 /// Seven `go` frames; track 5 visible in frames 0..=3 only, so of the five windows (ends
