@@ -278,3 +278,57 @@ fn evaluating_without_a_database_says_to_import_first() {
     assert!(!out.status.success());
     assert!(stderr(&out).contains("causeway import"), "{}", stderr(&out));
 }
+
+#[test]
+fn a_model_is_chosen_by_name_by_sha256_prefix_or_by_its_file() {
+    let (tmp, db_path) = prepared();
+    let db_arg = db_path.to_str().expect("utf-8");
+    let methods = |selector: &str| -> Vec<String> {
+        let out = causeway(
+            tmp.path(),
+            &["evaluate", "--db", db_arg, "--json", "--model", selector],
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+        let json: Value = serde_json::from_str(&stdout(&out)).expect("JSON output");
+        json["methods"]
+            .as_array()
+            .expect("methods")
+            .iter()
+            .filter(|m| m["kind"] == "intervention")
+            .map(|m| m["method"].as_str().expect("a name").to_owned())
+            .collect()
+    };
+    assert_eq!(methods("tiny"), ["tiny conv-mask", "tiny rgb-mask"]);
+    assert_eq!(methods(&SHA[..10]), ["tiny conv-mask", "tiny rgb-mask"]);
+
+    // A file is identified by its sha256; one whose hash has no results is an error.
+    let file = tmp.path().join("other.onnx");
+    std::fs::write(&file, b"not the tiny model").expect("write a file");
+    let out = causeway(
+        tmp.path(),
+        &[
+            "evaluate",
+            "--db",
+            db_arg,
+            "--model",
+            file.to_str().expect("utf-8"),
+        ],
+    );
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("no results of model"),
+        "{}",
+        stderr(&out)
+    );
+
+    let out = causeway(
+        tmp.path(),
+        &["evaluate", "--db", db_arg, "--model", "nonesuch"],
+    );
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("registered: tiny"),
+        "{}",
+        stderr(&out)
+    );
+}
