@@ -293,3 +293,34 @@ fn two_datasets_may_share_clip_ids() {
         db.close().await;
     });
 }
+
+#[test]
+fn the_same_dataset_moved_to_another_directory_only_updates_its_root() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let first = tmp.path().join("first");
+    write_dataset(&first, "bench", &[(Split::Test, &crossing_clip("clip-a"))]);
+    assert!(
+        causeway(tmp.path(), &["import", first.to_str().expect("utf-8")])
+            .status
+            .success()
+    );
+    let second = tmp.path().join("second");
+    std::fs::rename(&first, &second).expect("move the data set");
+
+    let out = causeway(tmp.path(), &["import", second.to_str().expect("utf-8")]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stdout(&out).contains("root moved"), "{}", stdout(&out));
+    runtime().block_on(async {
+        let db = Db::open(&tmp.path().join("causeway.db"))
+            .await
+            .expect("open");
+        let clip = db::clips::list(db.pool(), None, None).await.expect("list")[0].key;
+        let loaded = db::clips::load_clip(db.pool(), clip)
+            .await
+            .expect("load")
+            .expect("present");
+        assert_eq!(loaded.root, second.canonicalize().expect("canonical"));
+        assert!(loaded.image_path(0).expect("frame 0").is_file());
+        db.close().await;
+    });
+}
