@@ -7,7 +7,7 @@
 
 pub mod baselines;
 pub mod cli;
-pub mod engine;
 pub mod db;
-pub mod paths;
+pub mod engine;
 pub mod evaluation;
+pub mod paths;

@@ -12,7 +12,11 @@ pub mod simulate;
 pub mod validate;
 
 #[derive(Debug, Parser)]
-#[command(name = "causeway", version, about = "Who made the driver stop? Risk object identification by causal intervention.")]
+#[command(
+    name = "causeway",
+    version,
+    about = "Who made the driver stop? Risk object identification by causal intervention."
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
