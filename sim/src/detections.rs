@@ -59,7 +59,7 @@ pub fn detect(
                     detections.push(Detection {
                         bbox,
                         category: track.category,
-                        score: score as f32,
+                        score: ((score * 1000.0).round() / 1000.0) as f32,
                     });
                 }
             }
@@ -82,7 +82,7 @@ pub fn detect(
                         } else {
                             Category::Vehicle
                         },
-                        score: rng.random_range(0.05..0.6),
+                        score: (rng.random_range(50..600) as f32) / 1000.0,
                     });
                 }
             }
