@@ -140,6 +140,26 @@ pub fn build_scene(
         push(&ground_quad(i.x - hr, i.x + hr, -far, far), world.asphalt);
     }
     push(&ground_quad(x_lo, x_hi, -hr, hr), world.asphalt);
+    // Worn wheel paths and the darker oil strip between them: the cue that reads "road".
+    let worn = crate::appearance::scale(world.asphalt, 0.96);
+    let oil = crate::appearance::scale(world.asphalt, 0.93);
+    for lane_y in [road.ego_lane_y(), road.oncoming_lane_y()] {
+        for off in [-0.85, 0.85] {
+            push(
+                &ground_quad(
+                    x_lo,
+                    x_hi.min(pose.x + 150.0),
+                    lane_y + off - 0.3,
+                    lane_y + off + 0.3,
+                ),
+                worn,
+            );
+        }
+        push(
+            &ground_quad(x_lo, x_hi.min(pose.x + 150.0), lane_y - 0.2, lane_y + 0.2),
+            oil,
+        );
+    }
 
     // Markings.
     let paint_white: Rgb = [0.86, 0.86, 0.82];
