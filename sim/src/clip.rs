@@ -239,7 +239,7 @@ pub fn try_accept(
     // Layout every frame; the cause must be visible in the labelled window.
     let mut scenes = Vec::with_capacity(n);
     let mut views = Vec::with_capacity(n);
-    for (f, &k) in frame_steps.iter().enumerate() {
+    for &k in &frame_steps {
         let scene = render::build_scene(
             cam,
             pose_at(&run, k),
@@ -251,7 +251,6 @@ pub fn try_accept(
         );
         views.push(occlusion::agent_views(&scene));
         scenes.push(scene);
-        let _ = f;
     }
     if let Some(w) = window {
         let frames: Vec<usize> = (w.start as usize..=w.end as usize).collect();

@@ -130,13 +130,8 @@ pub fn split(scenarios: &[Scenario]) -> Splits {
     splits
 }
 
-pub fn manifest(
-    clips: usize,
-    seed: u64,
-    config: &SimConfig,
-    scenarios: &[Scenario],
-) -> DatasetManifest {
-    let _ = clips;
+/// The manifest of a data set whose clip `i` has scenario `scenarios[i]`.
+pub fn manifest(seed: u64, config: &SimConfig, scenarios: &[Scenario]) -> DatasetManifest {
     DatasetManifest {
         format: FORMAT_NAME.to_string(),
         version: FORMAT_VERSION,
@@ -223,7 +218,7 @@ pub fn generate(
         summary.redraws += attempts - 1;
         *summary.per_scenario.entry(*s).or_default() += 1;
     }
-    let manifest = manifest(clips, seed, config, &scenarios);
+    let manifest = manifest(seed, config, &scenarios);
     causeway_core::io::write_manifest(out, &manifest)
         .with_context(|| format!("{}: cannot write manifest", out.display()))?;
     summary.seconds = started.elapsed().as_secs_f64();

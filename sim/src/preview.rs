@@ -13,7 +13,6 @@ use tiny_skia::{
 use crate::clip::Accepted;
 use crate::config::SimConfig;
 use crate::ego::{EGO_FRONT, EGO_REAR, EGO_WIDTH};
-use crate::world::CROSSWALK_DEPTH;
 
 const PAD: u32 = 4;
 const BAR: u32 = 5;
@@ -234,13 +233,12 @@ fn draw_bev(p: &mut Pixmap, ox: f32, oy: f32, size: f32, clip: &Clip, acc: &Acce
             _ => colour(230, 60, 60),
         };
         rect(p, sl, sl + 0.6, -road.lane_w, 0.0, c);
-        let _ = CROSSWALK_DEPTH;
     }
     rect(p, xa, xb, -0.1, 0.1, colour(220, 180, 40));
     let key = clip
         .labelled_window
         .map_or(clip.frames.len() / 2, |w| w.start as usize);
-    for (ai, a) in acc.spec.agents.iter().enumerate() {
+    for a in &acc.spec.agents {
         let path: Vec<(f32, f32)> = acc
             .frame_steps
             .iter()
@@ -273,7 +271,6 @@ fn draw_bev(p: &mut Pixmap, ox: f32, oy: f32, size: f32, clip: &Clip, acc: &Acce
         );
         let pts: Vec<(f32, f32)> = corners[..4].iter().map(|c| to(c[0], c[1])).collect();
         fill_poly(p, &pts, c);
-        let _ = ai;
     }
     let ego_path: Vec<(f32, f32)> = acc
         .frame_steps

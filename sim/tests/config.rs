@@ -34,7 +34,7 @@ fn bad_values_and_unknown_fields_are_refused_by_name() {
 #[test]
 fn the_manifest_records_the_full_config() {
     let cfg = SimConfig::default();
-    let m = causeway_sim::dataset::manifest(1, 9, &cfg, &[causeway_core::Scenario::Go]);
+    let m = causeway_sim::dataset::manifest(9, &cfg, &[causeway_core::Scenario::Go]);
     let g = m
         .generator
         .expect("simulated data sets name their generator");

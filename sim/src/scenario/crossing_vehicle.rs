@@ -6,12 +6,10 @@ use crate::scenario::common::{Approach, Builder, Distractors};
 use crate::world::Control;
 
 pub(crate) fn build(b: &mut Builder) {
-    let hr = b.road.half_road();
     let t_arr = b.uniform(6.0, 8.0);
     let xi = b.arrival(t_arr) + b.road.lane_w;
     let inter = b.intersection(xi, Control::None);
     let world = b.make_world(Some(inter), None);
-    let _ = hr;
     let (band_lo, band_hi) = b.ego_band();
     let t_conflict = t_arr + b.uniform(-1.0, 0.3);
     let speed = b.uniform(6.0, 11.0);

@@ -9,8 +9,7 @@ use crate::scenario::common::{Builder, Distractors};
 
 pub(crate) fn build(b: &mut Builder) {
     let t_arr = b.uniform(5.5, 7.5);
-    let midblock = None;
-    let world = b.make_world(None, midblock);
+    let world = b.make_world(None, None);
     let kind = match b.rng.random_range(0..10) {
         0..=5 => Kind::Car,
         6..=8 => Kind::Suv,
