@@ -85,6 +85,9 @@ mod tests {
         for bad in ["", "..", "a/b", "a b", "ü", &"x".repeat(65)] {
             assert!(ClipId::parse(bad).is_err(), "{bad:?} should be rejected");
         }
-        assert_eq!(ClipId::parse("clip-0007_a").map(|c| c.to_string()), Ok("clip-0007_a".into()));
+        assert_eq!(
+            ClipId::parse("clip-0007_a").map(|c| c.to_string()),
+            Ok("clip-0007_a".into())
+        );
     }
 }

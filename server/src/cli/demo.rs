@@ -46,7 +46,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let db = Some(args.db.unwrap_or_else(paths::default_db));
 
     if causeway_core::io::manifest_path(&dataset).is_file() {
-        eprintln!("demo: reusing the simulated benchmark in {}", dataset.display());
+        eprintln!(
+            "demo: reusing the simulated benchmark in {}",
+            dataset.display()
+        );
     } else {
         eprintln!(
             "demo: simulating the default benchmark ({} clips, seed {}) into {}",
