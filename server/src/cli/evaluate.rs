@@ -22,10 +22,10 @@ pub struct Args {
     #[arg(long)]
     pub model: Option<String>,
     /// Only these operators (repeatable) [default: every operator with stored results].
-    #[arg(long = "operator", value_parser = parse_operator)]
+    #[arg(long = "operator")]
     pub operators: Vec<Operator>,
     /// The split to evaluate on.
-    #[arg(long, default_value = "test", value_parser = parse_split)]
+    #[arg(long, default_value = "test")]
     pub split: Split,
     /// The go/stop threshold on P(go).
     #[arg(long, default_value_t = causeway_core::metrics::DEFAULT_THRESHOLD)]
@@ -39,22 +39,6 @@ pub struct Args {
     /// Also write the table as markdown to this file.
     #[arg(long)]
     pub markdown: Option<PathBuf>,
-}
-
-fn parse_operator(s: &str) -> Result<Operator, String> {
-    Operator::parse(s).ok_or_else(|| {
-        let all: Vec<&str> = Operator::ALL.iter().map(|o| o.as_str()).collect();
-        format!("unknown operator {s:?} (one of {})", all.join(", "))
-    })
-}
-
-fn parse_split(s: &str) -> Result<Split, String> {
-    match s {
-        "train" => Ok(Split::Train),
-        "val" => Ok(Split::Val),
-        "test" => Ok(Split::Test),
-        _ => Err(format!("unknown split {s:?} (one of train, val, test)")),
-    }
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
