@@ -103,6 +103,26 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
             for k in sorted(total)}
 
 
+def largest_box_accuracy(windows: WindowSet) -> dict:
+    """The same samples judged by a model-free heuristic: the object with the largest box in
+    the window's last frame (a stand-in for "the nearest object"). It shows how much of a
+    model's top-1 a size prior alone explains."""
+    hits = defaultdict(int)
+    total = defaultdict(int)
+    for i in risk_samples(windows):
+        w = windows.windows[i]
+        clip = windows.clips[w.clip]
+        ok = 0
+        if w.track_ids:
+            last = w.boxes[-1]
+            area = (last[:, 2] - last[:, 0]) * (last[:, 3] - last[:, 1])
+            ok = int(w.track_ids[int(np.argmax(area))] in set(clip.risk_objects))
+        for key in (clip.scenario, "all"):
+            hits[key] += ok
+            total[key] += 1
+    return {k: {"top1": hits[k] / total[k], "windows": total[k]} for k in sorted(total)}
+
+
 def evaluate(model: DrivingModel, windows: WindowSet, device, mask_mode: str | None = None,
              progress: bool = True) -> dict:
     """Both metrics, with the model's inference removal operator (or `mask_mode`)."""
@@ -113,6 +133,7 @@ def evaluate(model: DrivingModel, windows: WindowSet, device, mask_mode: str | N
             "mask_mode": model.encoder.mask_mode,
             "go_stop": go_stop_accuracy(model, windows, device, progress=progress),
             "risk": risk_accuracy(model, windows, device, progress=progress),
+            "risk_largest_box": largest_box_accuracy(windows),
         }
     finally:
         model.encoder.mask_mode = previous

@@ -29,6 +29,10 @@ def tables(rows: list[tuple[str, dict]]) -> str:
     out.append("| random selection | " + " | ".join(
         f"{_pct(first.get(s, {}).get('random_top1'))} ({first.get(s, {}).get('windows', 0)})"
         for s in present + ["all"]) + " |")
+    heur = next((r["risk_largest_box"] for _, r in rows if "risk_largest_box" in r), None)
+    if heur:
+        out.append("| largest box in the last frame (no model) | " + " | ".join(
+            _pct(heur.get(s, {}).get("top1")) for s in present + ["all"]) + " |")
     gs = sorted({k for _, r in rows for k in r["go_stop"] if k != "all"})
     out += ["", "Go/stop accuracy, %:", "", "| model | " + " | ".join(gs) + " | all |",
             "|" + " --- |" * (len(gs) + 2)]
