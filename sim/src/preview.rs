@@ -177,7 +177,32 @@ pub fn contact_sheet(
         Transform::identity(),
         None,
     );
-    Ok(sheet.encode_png()?)
+    encode_rgb_png(&sheet)
+}
+
+/// tiny-skia's own `encode_png` writes RGBA at default compression: ~1.4 MB a sheet, because
+/// the frames' sensor noise defeats the default filter. The sheet is opaque, so drop alpha
+/// and let the `image` crate's encoder pick filters adaptively at default compression.
+fn encode_rgb_png(sheet: &Pixmap) -> anyhow::Result<Vec<u8>> {
+    use image::ImageEncoder as _;
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    let rgb: Vec<u8> = sheet
+        .pixels()
+        .iter()
+        .flat_map(|p| {
+            let c = p.demultiply();
+            [c.red(), c.green(), c.blue()]
+        })
+        .collect();
+    let mut bytes = Vec::new();
+    PngEncoder::new_with_quality(&mut bytes, CompressionType::Default, FilterType::Adaptive)
+        .write_image(
+            &rgb,
+            sheet.width(),
+            sheet.height(),
+            image::ExtendedColorType::Rgb8,
+        )?;
+    Ok(bytes)
 }
 
 fn draw_bev(p: &mut Pixmap, ox: f32, oy: f32, size: f32, clip: &Clip, acc: &Accepted) {
