@@ -142,14 +142,29 @@ pub async fn evaluate(db: &Db, options: &Options) -> anyhow::Result<Table> {
 
     let mut methods = Vec::new();
     let mut attention_done: Vec<String> = Vec::new();
+    // A retrained model keeps its name but not its sha256: when one name has results from
+    // several graphs, every such row carries a sha prefix so the rows can be told apart.
+    let shas_of = |name: &str| {
+        let mut shas: Vec<&str> = stored
+            .iter()
+            .filter(|m| m.model_name.as_deref() == Some(name))
+            .map(|m| m.model_sha256.as_str())
+            .collect();
+        shas.sort_unstable();
+        shas.dedup();
+        shas.len()
+    };
     for method in &stored {
-        let label = method.model_name.clone().unwrap_or_else(|| {
-            method
-                .model_sha256
-                .get(..12)
-                .unwrap_or(&method.model_sha256)
-                .to_owned()
-        });
+        let short_sha = method
+            .model_sha256
+            .get(..12)
+            .unwrap_or(&method.model_sha256)
+            .to_owned();
+        let label = match &method.model_name {
+            Some(name) if shas_of(name) > 1 => format!("{name}@{short_sha}"),
+            Some(name) => name.clone(),
+            None => short_sha,
+        };
         if method.has_attention
             || method
                 .variant
