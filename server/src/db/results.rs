@@ -62,30 +62,39 @@ pub struct StoredResult {
     pub created_at: Option<String>,
 }
 
-type Raw = (
-    f64,
-    f64,
-    f64,
-    Option<String>,
-    String,
-    f64,
-    Option<i64>,
-    String,
-);
+/// One `results` row's payload, by column name (shared by every query that reads results).
+#[derive(Debug, sqlx::FromRow)]
+struct Raw {
+    p_go: f64,
+    logit_go: f64,
+    logit_stop: f64,
+    attention: Option<String>,
+    engine_version: String,
+    elapsed_ms: f64,
+    run_id: Option<i64>,
+    created_at: String,
+}
 
-fn from_raw(
-    (p_go, go, stop, attention, engine_version, elapsed_ms, run_id, created_at): Raw,
-) -> anyhow::Result<StoredResult> {
+/// A payload together with the removal set it belongs to.
+#[derive(Debug, sqlx::FromRow)]
+struct Keyed {
+    removed: String,
+    #[sqlx(flatten)]
+    raw: Raw,
+}
+
+fn from_raw(raw: Raw) -> anyhow::Result<StoredResult> {
     Ok(StoredResult {
-        p_go: p_go as f32,
-        logits: [go as f32, stop as f32],
-        attention: attention
+        p_go: raw.p_go as f32,
+        logits: [raw.logit_go as f32, raw.logit_stop as f32],
+        attention: raw
+            .attention
             .map(|a| parse_json(&a, "results.attention"))
             .transpose()?,
-        engine_version,
-        elapsed_ms,
-        run_id,
-        created_at: Some(created_at),
+        engine_version: raw.engine_version,
+        elapsed_ms: raw.elapsed_ms,
+        run_id: raw.run_id,
+        created_at: Some(raw.created_at),
     })
 }
 
@@ -163,17 +172,6 @@ pub async fn cached_for_window(
     model_sha256: &str,
     operator: Operator,
 ) -> anyhow::Result<HashMap<RemovalSet, StoredResult>> {
-    type Keyed = (
-        String,
-        f64,
-        f64,
-        f64,
-        Option<String>,
-        String,
-        f64,
-        Option<i64>,
-        String,
-    );
     let rows: Vec<Keyed> = sqlx::query_as(
         "SELECT removed, p_go, logit_go, logit_stop, attention, engine_version, elapsed_ms, run_id, created_at
          FROM results WHERE clip = ? AND window_end = ? AND window_len = ? AND model_sha256 = ? AND operator = ?",
@@ -187,10 +185,10 @@ pub async fn cached_for_window(
     .await
     .context("cannot read cached results")?;
     rows.into_iter()
-        .map(|(removed, a, b, c, d, e, f, g, h)| {
+        .map(|row| {
             Ok((
-                parse_removal(&removed, "results.removed")?,
-                from_raw((a, b, c, d, e, f, g, h))?,
+                parse_removal(&row.removed, "results.removed")?,
+                from_raw(row.raw)?,
             ))
         })
         .collect()
