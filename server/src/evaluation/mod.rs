@@ -28,11 +28,33 @@ pub mod render;
 /// A baseline: a pure function of a clip and a window.
 pub type BaselineFn = fn(&Clip, WindowRef) -> WindowResult;
 
-/// The baselines every table shows, by name. Adding one is one line here.
-pub const BASELINES: &[(&str, BaselineFn)] = &[
-    ("random", crate::baselines::random),
-    ("range", crate::baselines::range),
-    ("ttc", crate::baselines::ttc),
+/// A baseline of the table.
+#[derive(Debug, Clone, Copy)]
+pub struct Baseline {
+    pub name: &'static str,
+    pub run: BaselineFn,
+    /// Reads the simulator's exact bird's-eye state (positions, velocities), which a real
+    /// system would have to estimate: an upper bound for a perception stack, not a peer.
+    pub oracle_state: bool,
+}
+
+/// The baselines every table shows. Adding one is one line here.
+pub const BASELINES: &[Baseline] = &[
+    Baseline {
+        name: "random",
+        run: crate::baselines::random,
+        oracle_state: false,
+    },
+    Baseline {
+        name: "range",
+        run: crate::baselines::range,
+        oracle_state: true,
+    },
+    Baseline {
+        name: "ttc",
+        run: crate::baselines::ttc,
+        oracle_state: true,
+    },
 ];
 
 /// What to evaluate.
@@ -74,6 +96,8 @@ pub struct MethodRow {
     /// e.g. `causeway-synth-v1 conv-mask`, `attention (causeway-synth-v1-attention)`, `random`.
     pub method: String,
     pub kind: MethodKind,
+    /// A baseline that reads the simulator's exact state ([`Baseline::oracle_state`]).
+    pub oracle_state: bool,
     pub model_sha256: Option<String>,
     pub operator: Option<Operator>,
     pub scenarios: BTreeMap<Scenario, Metrics>,
@@ -185,6 +209,7 @@ pub async fn evaluate(db: &Db, options: &Options) -> anyhow::Result<Table> {
             methods.push(MethodRow {
                 method: format!("attention ({label})"),
                 kind: MethodKind::Attention,
+                oracle_state: false,
                 model_sha256: Some(method.model_sha256.clone()),
                 operator: None,
                 scenarios: metrics::evaluate(&clips, &results, window_len, FlagRule::Ranked),
@@ -201,6 +226,7 @@ pub async fn evaluate(db: &Db, options: &Options) -> anyhow::Result<Table> {
             methods.push(MethodRow {
                 method: format!("{label} {}", method.operator.as_str()),
                 kind: MethodKind::Intervention,
+                oracle_state: false,
                 model_sha256: Some(method.model_sha256.clone()),
                 operator: Some(method.operator),
                 scenarios: metrics::evaluate(
@@ -214,13 +240,14 @@ pub async fn evaluate(db: &Db, options: &Options) -> anyhow::Result<Table> {
             });
         }
     }
-    for (name, baseline) in BASELINES {
+    for baseline in BASELINES {
         let results: Vec<WindowResult> = clips
             .iter()
-            .flat_map(|clip| metrics::windows(clip, window_len).map(|w| baseline(clip, w)))
+            .flat_map(|clip| metrics::windows(clip, window_len).map(|w| (baseline.run)(clip, w)))
             .collect();
         methods.push(MethodRow {
-            method: (*name).to_owned(),
+            method: baseline.name.to_owned(),
+            oracle_state: baseline.oracle_state,
             kind: MethodKind::Baseline,
             model_sha256: None,
             operator: None,

@@ -28,9 +28,15 @@ pub fn cells(table: &Table) -> Vec<Vec<String>> {
             let Some(m) = method.scenarios.get(scenario) else {
                 continue;
             };
+            // An oracle-state baseline is marked where it is named, so nobody reads it as a peer.
+            let name = if method.oracle_state {
+                format!("{} (oracle state)", method.method)
+            } else {
+                method.method.clone()
+            };
             lines.push(line(
                 scenario.as_str(),
-                &method.method,
+                &name,
                 table.clips.get(scenario).copied().unwrap_or(0),
                 m,
             ));
