@@ -112,6 +112,7 @@ impl Splits {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub enum Split {
     Train,
     Val,
@@ -162,6 +163,7 @@ pub struct Generator {
 /// The scenario a clip was built as. The first four are the paper's (HDD) benchmark.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub enum Scenario {
     CrossingVehicle,
     CrossingPedestrian,
@@ -211,6 +213,7 @@ impl Scenario {
 /// Why the ego stopped (or `none` when it did not).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub enum Cause {
     Object,
     TrafficLight,
@@ -222,6 +225,7 @@ pub enum Cause {
 /// definition); `go` means moves on without any of those.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub enum Behaviour {
     Go,
     Stop,
@@ -229,6 +233,7 @@ pub enum Behaviour {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub enum Category {
     Vehicle,
     Pedestrian,
@@ -261,6 +266,7 @@ pub struct Clip {
 /// An inclusive range of frame indices.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct FrameRange {
     pub start: u32,
     pub end: u32,
@@ -341,6 +347,7 @@ impl Track {
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct TrackBox {
     pub frame: u32,
     /// `[x1, y1, x2, y2]` in pixels of the dataset's image size.
@@ -352,6 +359,7 @@ pub struct TrackBox {
 /// The re-simulated ego with some tracks removed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct Counterfactual {
     /// The removed tracks: one for per-track records, several for a group.
     pub removed: Vec<TrackId>,

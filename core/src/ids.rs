@@ -20,6 +20,7 @@ pub enum IdError {
 /// name (no `..`, no `/`) and a safe URL path segment.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema), schema(value_type = String))]
 pub struct ClipId(String);
 
 impl ClipId {
@@ -68,6 +69,7 @@ impl fmt::Display for ClipId {
 /// agent becomes a *track* in `clip.json` when it is visible enough in at least one frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(transparent)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema), schema(value_type = u32))]
 pub struct TrackId(pub u32);
 
 impl fmt::Display for TrackId {

@@ -9,6 +9,7 @@ use crate::ids::{ClipId, TrackId};
 /// How an object is removed from the model's input.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub enum Operator {
     /// The paper: zero the object's box in the partial-convolution mask, drop it from the
     /// object list.
@@ -116,6 +117,7 @@ impl From<RemovalSet> for Vec<TrackId> {
 /// A window of T frames, named by its last frame (the paper's windows end at the moment
 /// being judged): frames `end_frame + 1 - T ..= end_frame`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct WindowRef {
     pub end_frame: u32,
     pub len: u32,
@@ -129,6 +131,7 @@ impl WindowRef {
 
 /// One track's risk score in a window: P(go | this track removed).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct TrackScore {
     pub track: TrackId,
     pub p_go_removed: f32,

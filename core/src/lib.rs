@@ -9,11 +9,14 @@
 //! Causeway crate and on nothing that cannot compile to `wasm32-unknown-unknown`. File I/O
 //! lives in [`io`], which the frontend simply does not call.
 
+pub mod api;
 pub mod dataset;
+pub mod decision;
 pub mod ids;
 pub mod inference;
 pub mod io;
 pub mod metrics;
+pub mod table;
 pub mod validate;
 
 pub use dataset::*;

@@ -48,10 +48,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::{Behaviour, Clip, Scenario};
 use crate::ids::TrackId;
-use crate::inference::{TrackScore, WindowRef, WindowResult};
+use crate::inference::{WindowRef, WindowResult};
 
-/// The go/stop decision threshold on P(go): go ⇔ P(go) > threshold.
-pub const DEFAULT_THRESHOLD: f32 = 0.5;
+pub use crate::decision::DEFAULT_THRESHOLD;
 
 /// The ten IoU thresholds of mAcc (as COCO's).
 pub const IOU_THRESHOLDS: [f32; 10] = [0.50, 0.55, 0.60, 0.65, 0.70, 0.75, 0.80, 0.85, 0.90, 0.95];
@@ -86,41 +85,10 @@ pub fn iou(a: [f32; 4], b: [f32; 4]) -> f32 {
     (intersection / union).clamp(0.0, 1.0)
 }
 
-/// The highest-scored track (ties: the lower track id; NaN scores are ignored).
-pub fn top_scored(scores: &[TrackScore]) -> Option<TrackId> {
-    scores
-        .iter()
-        .filter(|s| !s.p_go_removed.is_nan())
-        .fold(None::<&TrackScore>, |best, s| match best {
-            Some(b)
-                if b.p_go_removed > s.p_go_removed
-                    || (b.p_go_removed == s.p_go_removed && b.track < s.track) =>
-            {
-                Some(b)
-            }
-            _ => Some(s),
-        })
-        .map(|s| s.track)
-}
-
-/// The intervention model's risk object, as [`WindowResult::predicted`] defines it: none when
-/// the factual prediction is already `go` (P(go) > threshold); otherwise the top-scored track
-/// among those whose removal lifts P(go) over the threshold, if any.
-pub fn select_risk_object(
-    factual_p_go: Option<f32>,
-    scores: &[TrackScore],
-    threshold: f32,
-) -> Option<TrackId> {
-    if factual_p_go.is_some_and(|p| p > threshold) {
-        return None;
-    }
-    let lifting: Vec<TrackScore> = scores
-        .iter()
-        .copied()
-        .filter(|s| s.p_go_removed > threshold)
-        .collect();
-    top_scored(&lifting)
-}
+// The decision rule lives in one place ([`crate::decision`]); these names stay for callers.
+pub use crate::decision::{
+    abstaining_risk_object as select_risk_object, top_scored,
+};
 
 /// Every complete window of `len` frames of a clip, in order.
 pub fn windows(clip: &Clip, len: u32) -> impl Iterator<Item = WindowRef> + '_ {

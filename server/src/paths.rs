@@ -56,3 +56,13 @@ pub fn onnxruntime_dylib() -> PathBuf {
         _ => causeway_home().join(ONNXRUNTIME_UNDER_HOME),
     }
 }
+
+/// The built frontend, `frontend/dist` found from the current directory upwards (like the
+/// shipped model), if it has an `index.html`.
+pub fn default_frontend_dir() -> Option<PathBuf> {
+    let relative = Path::new("frontend/dist");
+    let cwd = std::env::current_dir().ok()?;
+    cwd.ancestors()
+        .map(|dir| dir.join(relative))
+        .find(|candidate| candidate.join("index.html").is_file())
+}

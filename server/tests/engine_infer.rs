@@ -65,7 +65,7 @@ fn infer_stores_the_engines_numbers_once_and_a_second_run_computes_nothing() {
             .await
             .expect("one data set");
         let stored =
-            db::results::window_results(db.pool(), dataset.id, &sha, Operator::ConvMask, None)
+            db::results::window_results(db.pool(), dataset.id, &sha, Operator::ConvMask, None, 0.5)
                 .await
                 .expect("results");
         let key = db::clips::list(db.pool(), None, None).await.expect("clips")[0].key;
@@ -145,7 +145,7 @@ fn the_attention_variant_stores_its_weights_for_the_attention_baseline() {
         let dataset = db::datasets::resolve(db.pool(), None)
             .await
             .expect("one data set");
-        let r = db::results::attention_results(db.pool(), dataset.id, &sha, None)
+        let r = db::results::attention_results(db.pool(), dataset.id, &sha, None, 0.5)
             .await
             .expect("attention results");
         db.close().await;

@@ -5,6 +5,8 @@ mod import_fixtures;
 
 use causeway::db::results::{self, ResultKey, StoredResult};
 use causeway::db::{self, ClipKey, Db, reviews};
+use causeway::db::reviews::Saved;
+use causeway_core::api::{LabelCause, LabelState};
 use causeway_core::{Operator, RemovalSet, Split, TrackId, WindowRef};
 use import_fixtures::*;
 
@@ -143,6 +145,7 @@ async fn window_results_gather_the_factual_run_and_every_single_removal() {
         &"f".repeat(64),
         Operator::ConvMask,
         Some(Split::Test),
+        0.5,
     )
     .await
     .expect("window results");
@@ -170,7 +173,7 @@ async fn window_results_gather_the_factual_run_and_every_single_removal() {
     assert_eq!(w.predicted, Some(TrackId(1)));
 
     let none =
-        results::window_results(db.pool(), dataset, &"f".repeat(64), Operator::RgbMask, None)
+        results::window_results(db.pool(), dataset, &"f".repeat(64), Operator::RgbMask, None, 0.5)
             .await
             .expect("query");
     assert!(none.is_empty());
@@ -180,6 +183,7 @@ async fn window_results_gather_the_factual_run_and_every_single_removal() {
         &"f".repeat(64),
         Operator::ConvMask,
         Some(Split::Train),
+        0.5,
     )
     .await
     .expect("query");
@@ -231,7 +235,7 @@ async fn an_attention_model_predicts_its_most_attended_track_only_where_it_says_
         };
         assert!(results::put(db.pool(), &k, &r).await.expect("put"));
     }
-    let got = results::attention_results(db.pool(), dataset, &sha, None)
+    let got = results::attention_results(db.pool(), dataset, &sha, None, 0.5)
         .await
         .expect("attention results");
     assert_eq!(got.len(), 2);
@@ -265,42 +269,44 @@ async fn a_review_label_is_kept_apart_from_ground_truth_with_every_change_audite
             .expect("get"),
         None
     );
-    reviews::set_label(
-        db.pool(),
-        "bench",
-        &id,
-        &RemovalSet::single(TrackId(2)),
-        "looks like 2",
-        "ana",
-    )
-    .await
-    .expect("set");
-    reviews::set_label(
-        db.pool(),
-        "bench",
-        &id,
-        &RemovalSet::single(TrackId(2)),
-        "looks like 2",
-        "ana",
-    )
-    .await
-    .expect("same again");
-    reviews::set_label(
-        db.pool(),
-        "bench",
-        &id,
-        &RemovalSet::single(TrackId(1)),
-        "no, 1",
-        "ben",
-    )
-    .await
-    .expect("change");
+    let state = |track: u32, comment: &str| LabelState {
+        risk_objects: vec![TrackId(track)],
+        cause: LabelCause::Object,
+        ambiguous: false,
+        comment: comment.into(),
+    };
+    let saved = |s: Saved| match s {
+        Saved::Saved(label) => label,
+        other => panic!("expected a save, got {other:?}"),
+    };
+    let first = saved(
+        reviews::save_label(db.pool(), "bench", &id, &state(2, "looks like 2"), 0, "ana")
+            .await
+            .expect("set"),
+    );
+    assert_eq!(first.version, 1);
+    let again = saved(
+        reviews::save_label(db.pool(), "bench", &id, &state(2, "looks like 2"), 1, "ana")
+            .await
+            .expect("same again"),
+    );
+    assert_eq!(again.version, 1, "saving the same state makes no new version");
+    let stale = reviews::save_label(db.pool(), "bench", &id, &state(3, "stale"), 0, "cy")
+        .await
+        .expect("stale save answers");
+    assert_eq!(stale, Saved::Conflict(Some(first.clone())));
+    let second = saved(
+        reviews::save_label(db.pool(), "bench", &id, &state(1, "no, 1"), 1, "ben")
+            .await
+            .expect("change"),
+    );
+    assert_eq!(second.version, 2);
 
     let label = reviews::get_label(db.pool(), "bench", &id)
         .await
         .expect("get")
         .expect("labelled");
-    assert_eq!(label.risk_objects, RemovalSet::single(TrackId(1)));
+    assert_eq!(label.state.risk_objects, vec![TrackId(1)]);
     assert_eq!(label.reviewer, "ben");
     let history = reviews::history(db.pool(), "bench", &id)
         .await
@@ -308,15 +314,20 @@ async fn a_review_label_is_kept_apart_from_ground_truth_with_every_change_audite
     assert_eq!(
         history.len(),
         2,
-        "setting the same label twice records one change"
+        "setting the same label twice records one change; a refused one none"
     );
-    assert_eq!(history[0].old_risk_objects, None);
-    assert_eq!(
-        history[1].old_risk_objects,
-        Some(RemovalSet::single(TrackId(2)))
-    );
-    assert_eq!(history[1].new_risk_objects, RemovalSet::single(TrackId(1)));
+    assert_eq!(history[0].before, None);
+    assert_eq!(history[1].before, Some(state(2, "looks like 2")));
+    assert_eq!(history[1].after, state(1, "no, 1"));
     assert_eq!(history[1].reviewer, "ben");
+
+    let undone = saved(
+        reviews::undo(db.pool(), "bench", &id, 2, "ben")
+            .await
+            .expect("undo"),
+    );
+    assert_eq!(undone.version, 3, "undo is a new version");
+    assert_eq!(undone.state, state(2, "looks like 2"));
 
     // Ground truth is untouched.
     let loaded = db::clips::load_clip(db.pool(), clip)

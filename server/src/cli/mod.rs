@@ -8,7 +8,9 @@ pub mod demo;
 pub mod evaluate;
 pub mod import;
 pub mod infer;
+pub mod serve;
 pub mod simulate;
+pub mod user;
 pub mod validate;
 
 #[derive(Debug, Parser)]
@@ -38,6 +40,10 @@ pub enum Command {
     Infer(infer::Args),
     /// Measure the engine: reuse vs window by window, operators, batched vs sequential removals.
     Bench(bench::Args),
+    /// Serve the browser explorer and its JSON API.
+    Serve(serve::Args),
+    /// Manage the reviewer accounts of `causeway serve`.
+    User(user::Args),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
@@ -49,6 +55,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Evaluate(args) => evaluate::run(args),
         Command::Infer(args) => infer::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::Serve(args) => serve::run(args),
+        Command::User(args) => user::run(args),
     }
 }
 

@@ -19,7 +19,9 @@
 //!   (clip, window, model sha256, operator, removal set); `window_results` assembles
 //!   [`causeway_core::WindowResult`]s for evaluation and the API.
 //! * [`runs`] — registered models and provenance of inference runs.
-//! * [`reviews`] — reviewers' labels (separate from ground truth) with an audit trail.
+//! * [`reviews`] — reviewers' labels (separate from ground truth), versioned, with an audit
+//!   trail.
+//! * [`users`] — accounts, sessions and login attempts of `causeway serve`.
 //!
 //! The store is async (sqlx) and the command line is not: [`block_on`] bridges the two.
 
@@ -39,6 +41,7 @@ pub mod import;
 pub mod results;
 pub mod reviews;
 pub mod runs;
+pub mod users;
 
 /// The schema, embedded at compile time from `migrations/`.
 pub static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../migrations");
@@ -52,12 +55,8 @@ pub struct DatasetId(pub i64);
 
 /// Row id of an imported clip. A [`causeway_core::ClipId`] is unique only inside its data set;
 /// this key is unique in the database (it changes when a data set is re-imported with
-/// `--replace`).
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, serde::Deserialize,
-)]
-#[serde(transparent)]
-pub struct ClipKey(pub i64);
+/// `--replace`). The same type is the API's opaque clip id.
+pub use causeway_core::api::ClipKey;
 
 /// An open database: a connection pool on one SQLite file.
 #[derive(Debug, Clone)]
@@ -69,6 +68,17 @@ pub struct Db {
 impl Db {
     /// Opens (creating the file and its directory if needed) and migrates the database.
     pub async fn open(path: &Path) -> anyhow::Result<Db> {
+        Self::open_with(path, SqliteSynchronous::Normal).await
+    }
+
+    /// [`Db::open`] for the server: every commit is synced to disk before it returns
+    /// (`synchronous = FULL`), so a label a reviewer was told is saved survives a power cut,
+    /// not only a crash of the process.
+    pub async fn open_durable(path: &Path) -> anyhow::Result<Db> {
+        Self::open_with(path, SqliteSynchronous::Full).await
+    }
+
+    async fn open_with(path: &Path, synchronous: SqliteSynchronous) -> anyhow::Result<Db> {
         if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent).with_context(|| {
                 format!("cannot create the directory of database {}", path.display())
@@ -79,8 +89,8 @@ impl Db {
             .create_if_missing(true)
             .journal_mode(SqliteJournalMode::Wal)
             // NORMAL is durable across application crashes in WAL mode and much faster on
-            // bulk imports than FULL.
-            .synchronous(SqliteSynchronous::Normal)
+            // bulk imports than FULL; the server asks for FULL (see `open_durable`).
+            .synchronous(synchronous)
             .foreign_keys(true)
             .busy_timeout(Duration::from_secs(10));
         let pool = SqlitePoolOptions::new()

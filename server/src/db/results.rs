@@ -15,14 +15,14 @@
 //! ```
 //! For evaluation and the API: [`window_results`] turns the rows of a model × operator into
 //! one [`WindowResult`] per window (factual P(go), P(go | k removed) for every single-track
-//! removal, and the predicted risk object by [`causeway_core::metrics::select_risk_object`]);
+//! removal, and the predicted risk object by [`causeway_core::decision::abstaining_risk_object`]);
 //! [`attention_results`] does the same for an attention-variant model, whose scores are its
 //! attention weights.
 
 use std::collections::{BTreeMap, HashMap};
 
 use anyhow::Context as _;
-use causeway_core::metrics::{self, DEFAULT_THRESHOLD};
+use causeway_core::decision;
 use causeway_core::{
     ClipId, Operator, RemovalSet, Split, TrackId, TrackScore, WindowRef, WindowResult,
 };
@@ -194,6 +194,81 @@ pub async fn cached_for_window(
         .collect()
 }
 
+/// Every stored pass of one clip × model × operator: (window, removal set, result), in window
+/// order.
+pub async fn clip_passes(
+    exec: impl Executor<'_, Database = Sqlite>,
+    clip: ClipKey,
+    model_sha256: &str,
+    operator: Operator,
+) -> anyhow::Result<Vec<(WindowRef, RemovalSet, StoredResult)>> {
+    #[derive(sqlx::FromRow)]
+    struct Row {
+        window_end: i64,
+        window_len: i64,
+        #[sqlx(flatten)]
+        keyed: Keyed,
+    }
+    let rows: Vec<Row> = sqlx::query_as(
+        "SELECT window_end, window_len, removed, p_go, logit_go, logit_stop, attention,
+                engine_version, elapsed_ms, run_id, created_at
+         FROM results WHERE clip = ? AND model_sha256 = ? AND operator = ?
+         ORDER BY window_end, window_len, removed",
+    )
+    .bind(clip.0)
+    .bind(model_sha256)
+    .bind(operator.as_str())
+    .fetch_all(exec)
+    .await
+    .context("cannot read a clip's results")?;
+    rows.into_iter()
+        .map(|row| {
+            Ok((
+                WindowRef {
+                    end_frame: to_u32(row.window_end, "results.window_end")?,
+                    len: to_u32(row.window_len, "results.window_len")?,
+                },
+                parse_removal(&row.keyed.removed, "results.removed")?,
+                from_raw(row.keyed.raw)?,
+            ))
+        })
+        .collect()
+}
+
+/// Every model × operator with a factual result for one clip.
+pub async fn clip_methods(
+    exec: impl Executor<'_, Database = Sqlite>,
+    clip: ClipKey,
+) -> anyhow::Result<Vec<(String, Operator)>> {
+    let rows: Vec<(String, String)> = sqlx::query_as(
+        "SELECT DISTINCT model_sha256, operator FROM results WHERE clip = ? AND removed = ''
+         ORDER BY model_sha256, operator",
+    )
+    .bind(clip.0)
+    .fetch_all(exec)
+    .await
+    .context("cannot list a clip's results")?;
+    rows.into_iter()
+        .map(|(sha, op)| {
+            let operator = Operator::parse(&op).with_context(|| {
+                format!("database column results.operator holds an unknown value {op:?}")
+            })?;
+            Ok((sha, operator))
+        })
+        .collect()
+}
+
+/// The newest result row id and label change id: a cheap fingerprint of what the store holds,
+/// so in-memory views built from it know when to rebuild (other processes write too).
+pub async fn fingerprint(exec: impl Executor<'_, Database = Sqlite>) -> anyhow::Result<(i64, i64)> {
+    sqlx::query_as(
+        "SELECT COALESCE((SELECT MAX(id) FROM results), 0), COALESCE((SELECT MAX(id) FROM review_audit), 0)",
+    )
+    .fetch_one(exec)
+    .await
+    .context("cannot read the store's fingerprint")
+}
+
 /// How many results are stored (all models).
 pub async fn count(exec: impl Executor<'_, Database = Sqlite>) -> anyhow::Result<i64> {
     sqlx::query_scalar("SELECT COUNT(*) FROM results")
@@ -314,13 +389,14 @@ async fn gather(
 /// One [`WindowResult`] per window that has results of `model_sha256` under `operator` for
 /// clips of `dataset` (optionally one split), ordered by clip id then window. `scores` are the
 /// single-track removals (by track id); `predicted` follows the [`WindowResult`] contract with
-/// threshold [`DEFAULT_THRESHOLD`].
+/// `threshold`.
 pub async fn window_results(
     exec: impl Executor<'_, Database = Sqlite>,
     dataset: DatasetId,
     model_sha256: &str,
     operator: Operator,
     split: Option<Split>,
+    threshold: f32,
 ) -> anyhow::Result<Vec<WindowResult>> {
     let windows = gather(exec, dataset, model_sha256, Some(operator), split).await?;
     Ok(windows
@@ -328,10 +404,10 @@ pub async fn window_results(
         .map(|((clip, window), mut rows)| {
             rows.singles.sort_by_key(|s| s.track);
             WindowResult {
-                predicted: metrics::select_risk_object(
+                predicted: decision::abstaining_risk_object(
                     rows.factual,
                     &rows.singles,
-                    DEFAULT_THRESHOLD,
+                    threshold,
                 ),
                 clip,
                 window,
@@ -345,12 +421,13 @@ pub async fn window_results(
 /// The attention selector: one [`WindowResult`] per window with a factual result carrying
 /// attention weights (any operator; the factual run does not depend on it). `scores` are the
 /// attention weights and `predicted` the most attended track, or `None` where the model's
-/// factual P(go) is above [`DEFAULT_THRESHOLD`] (as for the intervention model).
+/// factual P(go) already says go at `threshold` ([`decision::attention_risk_object`]).
 pub async fn attention_results(
     exec: impl Executor<'_, Database = Sqlite>,
     dataset: DatasetId,
     model_sha256: &str,
     split: Option<Split>,
+    threshold: f32,
 ) -> anyhow::Result<Vec<WindowResult>> {
     let windows = gather(exec, dataset, model_sha256, None, split).await?;
     Ok(windows
@@ -365,14 +442,8 @@ pub async fn attention_results(
                 })
                 .collect();
             scores.sort_by_key(|s| s.track);
-            // Like the model's contract: no risk object where the model already says go.
-            let says_go = rows.factual.is_some_and(|p| p > DEFAULT_THRESHOLD);
             Some(WindowResult {
-                predicted: if says_go {
-                    None
-                } else {
-                    metrics::top_scored(&scores)
-                },
+                predicted: decision::attention_risk_object(rows.factual, &scores, threshold),
                 clip,
                 window,
                 factual_p_go: rows.factual,

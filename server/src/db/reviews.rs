@@ -1,37 +1,60 @@
 //! Reviewers' labels, kept apart from the data set's ground truth: a reviewer's opinion of a
-//! clip's risk object set never overwrites `clip.json`'s, and every change is kept in an audit
-//! trail (who, when, old → new). Keyed by (data set name, clip id), not by [`super::ClipKey`],
-//! so labels survive re-importing a data set with `--replace`.
+//! clip never overwrites `clip.json`'s, and every change is kept in an audit trail (who, when,
+//! the whole state before and after). Keyed by (data set name, clip id), not by
+//! [`super::ClipKey`], so labels survive re-importing a data set with `--replace`.
+//!
+//! Why it is shaped so — a label a reviewer saved must never be lost or silently overwritten:
+//! * **Optimistic versions.** A save names the version it was based on (0 = never labelled);
+//!   the check and the write happen in one transaction, so two reviewers editing at once get
+//!   one success and one [`Saved::Conflict`] carrying the label as it now is.
+//! * **The audit row is written in the same transaction** as the label: there is no label
+//!   state without its history row, whatever kills the process.
+//! * **Undo is a new version** that restores the state before the current one; history is
+//!   only ever appended to.
 
 use anyhow::Context as _;
-use causeway_core::{ClipId, RemovalSet};
-use serde::Serialize;
-use sqlx::{Acquire, Executor, Sqlite};
+use causeway_core::api::{LabelCause, LabelChange, LabelState, ReviewLabel};
+use causeway_core::{ClipId, RemovalSet, TrackId};
+use sqlx::{Acquire, Executor, Sqlite, SqliteConnection};
 
-use super::parse_removal;
+use super::{parse_json, parse_removal};
 
-/// A reviewer's current label of a clip.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ReviewLabel {
-    pub dataset: String,
-    pub clip: ClipId,
-    /// The tracks the reviewer says made the driver stop; empty = no object did.
-    pub risk_objects: RemovalSet,
-    pub note: String,
-    pub reviewer: String,
-    pub updated_at: String,
+/// What a save or an undo did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Saved {
+    /// Written (or already exactly so: then nothing new was recorded).
+    Saved(ReviewLabel),
+    /// The edit was based on another version than the current one; nothing was written.
+    Conflict(Option<ReviewLabel>),
+    /// Undo asked for on a label with nothing before it to restore.
+    NothingToUndo(ReviewLabel),
 }
 
-/// One change of a label.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct AuditEntry {
-    pub reviewer: String,
-    pub at: String,
-    /// `None` when this change created the label.
-    pub old_risk_objects: Option<RemovalSet>,
-    pub old_note: Option<String>,
-    pub new_risk_objects: RemovalSet,
-    pub new_note: String,
+#[derive(Debug, sqlx::FromRow)]
+struct LabelRow {
+    risk_objects: String,
+    note: String,
+    reviewer: String,
+    updated_at: String,
+    version: i64,
+    cause: String,
+    ambiguous: bool,
+}
+
+fn to_label(row: LabelRow) -> anyhow::Result<ReviewLabel> {
+    Ok(ReviewLabel {
+        state: LabelState {
+            risk_objects: parse_removal(&row.risk_objects, "review_labels.risk_objects")?.into(),
+            cause: LabelCause::parse(&row.cause).with_context(|| {
+                format!("database column review_labels.cause holds {:?}", row.cause)
+            })?,
+            ambiguous: row.ambiguous,
+            comment: row.note,
+        },
+        version: super::to_u32(row.version, "review_labels.version")?,
+        reviewer: row.reviewer,
+        updated_at: row.updated_at,
+    })
 }
 
 /// The current label of a clip, if any.
@@ -40,86 +63,201 @@ pub async fn get_label(
     dataset: &str,
     clip: &ClipId,
 ) -> anyhow::Result<Option<ReviewLabel>> {
-    let row: Option<(String, String, String, String)> = sqlx::query_as(
-        "SELECT risk_objects, note, reviewer, updated_at FROM review_labels WHERE dataset = ? AND clip_id = ?",
+    let row: Option<LabelRow> = sqlx::query_as(
+        "SELECT risk_objects, note, reviewer, updated_at, version, cause, ambiguous
+         FROM review_labels WHERE dataset = ? AND clip_id = ?",
     )
     .bind(dataset)
     .bind(clip.as_str())
     .fetch_optional(exec)
     .await
     .with_context(|| format!("cannot read the review label of {clip}"))?;
-    row.map(|(risk, note, reviewer, updated_at)| {
-        Ok(ReviewLabel {
-            dataset: dataset.to_owned(),
-            clip: clip.clone(),
-            risk_objects: parse_removal(&risk, "review_labels.risk_objects")?,
-            note,
-            reviewer,
-            updated_at,
-        })
-    })
-    .transpose()
+    row.map(to_label).transpose()
 }
 
-/// Sets a clip's label and appends the change to the audit trail, atomically. Setting the
-/// same label again changes nothing and records nothing.
-pub async fn set_label<'a>(
+/// Every label of a data set (all data sets with `None`), by (data set, clip id).
+pub async fn all_labels(
+    exec: impl Executor<'_, Database = Sqlite>,
+    dataset: Option<&str>,
+) -> anyhow::Result<Vec<(String, ClipId, ReviewLabel)>> {
+    #[derive(sqlx::FromRow)]
+    struct Row {
+        dataset: String,
+        clip_id: String,
+        #[sqlx(flatten)]
+        label: LabelRow,
+    }
+    let rows: Vec<Row> = sqlx::query_as(
+        "SELECT dataset, clip_id, risk_objects, note, reviewer, updated_at, version, cause, ambiguous
+         FROM review_labels WHERE (?1 IS NULL OR dataset = ?1) ORDER BY dataset, clip_id",
+    )
+    .bind(dataset)
+    .fetch_all(exec)
+    .await
+    .context("cannot read review labels")?;
+    rows.into_iter()
+        .map(|r| {
+            let clip = ClipId::parse(r.clip_id).context("database column review_labels.clip_id")?;
+            Ok((r.dataset, clip, to_label(r.label)?))
+        })
+        .collect()
+}
+
+/// Puts a state into canonical form: risk objects sorted and deduplicated, comment trimmed.
+pub fn canonical(state: &LabelState) -> LabelState {
+    LabelState {
+        risk_objects: RemovalSet::from(state.risk_objects.clone()).into(),
+        cause: state.cause,
+        ambiguous: state.ambiguous,
+        comment: state.comment.trim().to_owned(),
+    }
+}
+
+/// Saves `state` as the clip's label if `base_version` is the current version (0 when the
+/// clip has no label), appending the change to the audit trail in the same transaction.
+pub async fn save_label<'a>(
     acq: impl Acquire<'a, Database = Sqlite>,
     dataset: &str,
     clip: &ClipId,
-    risk_objects: &RemovalSet,
-    note: &str,
+    state: &LabelState,
+    base_version: u32,
     reviewer: &str,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Saved> {
     anyhow::ensure!(
         !reviewer.trim().is_empty(),
         "a review label needs a reviewer name"
     );
-    let mut tx = acq.begin().await.context("cannot start a transaction")?;
-    let old: Option<(String, String)> = sqlx::query_as(
-        "SELECT risk_objects, note FROM review_labels WHERE dataset = ? AND clip_id = ?",
-    )
-    .bind(dataset)
-    .bind(clip.as_str())
-    .fetch_optional(&mut *tx)
-    .await?;
-    let new_key = risk_objects.key();
-    if old
-        .as_ref()
-        .is_some_and(|(risk, old_note)| *risk == new_key && old_note == note)
-    {
-        return Ok(());
-    }
-    sqlx::query(
-        "INSERT INTO review_labels (dataset, clip_id, risk_objects, note, reviewer) VALUES (?, ?, ?, ?, ?)
-         ON CONFLICT (dataset, clip_id) DO UPDATE SET risk_objects = excluded.risk_objects, note = excluded.note,
-             reviewer = excluded.reviewer, updated_at = strftime('%Y-%m-%dT%H:%M:%fZ', 'now')",
-    )
-    .bind(dataset)
-    .bind(clip.as_str())
-    .bind(&new_key)
-    .bind(note)
-    .bind(reviewer)
-    .execute(&mut *tx)
-    .await?;
-    let (old_risk, old_note) = old.unzip();
-    sqlx::query(
-        "INSERT INTO review_audit (dataset, clip_id, reviewer, old_risk_objects, old_note, new_risk_objects, new_note)
-         VALUES (?, ?, ?, ?, ?, ?, ?)",
-    )
-    .bind(dataset)
-    .bind(clip.as_str())
-    .bind(reviewer)
-    .bind(old_risk)
-    .bind(old_note)
-    .bind(&new_key)
-    .bind(note)
-    .execute(&mut *tx)
-    .await?;
-    tx.commit()
+    transact(acq, dataset, clip, Change::Set(state), base_version, reviewer).await
+}
+
+/// Restores the state before `version` (which must be the current version) as a new version.
+pub async fn undo<'a>(
+    acq: impl Acquire<'a, Database = Sqlite>,
+    dataset: &str,
+    clip: &ClipId,
+    version: u32,
+    reviewer: &str,
+) -> anyhow::Result<Saved> {
+    transact(acq, dataset, clip, Change::Undo, version, reviewer).await
+}
+
+/// Runs one change in its own transaction. BEGIN IMMEDIATE takes the write lock before the
+/// version is read, so no other writer can slip in between the check and the write; a
+/// transaction dropped unfinished (an error, a cancelled request) rolls back.
+async fn transact<'a>(
+    acq: impl Acquire<'a, Database = Sqlite>,
+    dataset: &str,
+    clip: &ClipId,
+    change: Change<'_>,
+    base_version: u32,
+    reviewer: &str,
+) -> anyhow::Result<Saved> {
+    let mut conn = acq.acquire().await.context("cannot reach the database")?;
+    let mut tx = sqlx::Connection::begin_with(&mut *conn, "BEGIN IMMEDIATE")
         .await
-        .with_context(|| format!("cannot save the review label of {clip}"))?;
-    Ok(())
+        .context("cannot start a transaction")?;
+    let (saved, wrote) = write_change(&mut tx, dataset, clip, change, base_version, reviewer).await?;
+    if wrote {
+        tx.commit()
+            .await
+            .with_context(|| format!("cannot save the review label of {clip}"))?;
+    }
+    Ok(saved)
+}
+
+enum Change<'s> {
+    Set(&'s LabelState),
+    Undo,
+}
+
+/// The body of a save or undo inside an open transaction; returns the outcome and whether
+/// anything was written (else the caller rolls back).
+async fn write_change(
+    conn: &mut SqliteConnection,
+    dataset: &str,
+    clip: &ClipId,
+    change: Change<'_>,
+    base_version: u32,
+    reviewer: &str,
+) -> anyhow::Result<(Saved, bool)> {
+    let current = get_label(&mut *conn, dataset, clip).await?;
+    let current_version = current.as_ref().map_or(0, |l| l.version);
+    if current_version != base_version {
+        return Ok((Saved::Conflict(current), false));
+    }
+    let (new_state, action) = match change {
+        Change::Set(state) => (canonical(state), "set"),
+        Change::Undo => {
+            let Some(label) = current.clone() else {
+                return Ok((Saved::Conflict(None), false));
+            };
+            // The state before the current version, from the audit row that produced it.
+            let before: Option<Option<String>> = sqlx::query_scalar(
+                "SELECT old_state FROM review_audit
+                 WHERE dataset = ? AND clip_id = ? AND version = ? ORDER BY id DESC LIMIT 1",
+            )
+            .bind(dataset)
+            .bind(clip.as_str())
+            .bind(i64::from(label.version))
+            .fetch_optional(&mut *conn)
+            .await?;
+            match before.flatten() {
+                Some(json) => (parse_json::<LabelState>(&json, "review_audit.old_state")?, "undo"),
+                None => return Ok((Saved::NothingToUndo(label), false)),
+            }
+        }
+    };
+    if let Some(label) = &current
+        && label.state == new_state
+    {
+        return Ok((Saved::Saved(label.clone()), false));
+    }
+    let version = i64::from(current_version) + 1;
+    let key = RemovalSet::from(new_state.risk_objects.clone()).key();
+    sqlx::query(
+        "INSERT INTO review_labels (dataset, clip_id, risk_objects, note, reviewer, version, cause, ambiguous)
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?)
+         ON CONFLICT (dataset, clip_id) DO UPDATE SET risk_objects = excluded.risk_objects,
+             note = excluded.note, reviewer = excluded.reviewer, version = excluded.version,
+             cause = excluded.cause, ambiguous = excluded.ambiguous,
+             updated_at = strftime('%Y-%m-%dT%H:%M:%fZ', 'now')",
+    )
+    .bind(dataset)
+    .bind(clip.as_str())
+    .bind(&key)
+    .bind(&new_state.comment)
+    .bind(reviewer)
+    .bind(version)
+    .bind(new_state.cause.as_str())
+    .bind(new_state.ambiguous)
+    .execute(&mut *conn)
+    .await?;
+    let old_state = current
+        .as_ref()
+        .map(|l| serde_json::to_string(&l.state))
+        .transpose()?;
+    sqlx::query(
+        "INSERT INTO review_audit (dataset, clip_id, reviewer, old_risk_objects, old_note,
+                                   new_risk_objects, new_note, version, action, old_state, new_state)
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+    )
+    .bind(dataset)
+    .bind(clip.as_str())
+    .bind(reviewer)
+    .bind(current.as_ref().map(|l| RemovalSet::from(l.state.risk_objects.clone()).key()))
+    .bind(current.as_ref().map(|l| l.state.comment.clone()))
+    .bind(&key)
+    .bind(&new_state.comment)
+    .bind(version)
+    .bind(action)
+    .bind(old_state)
+    .bind(serde_json::to_string(&new_state)?)
+    .execute(&mut *conn)
+    .await?;
+    let saved = get_label(&mut *conn, dataset, clip)
+        .await?
+        .context("the label just written is missing")?;
+    Ok((Saved::Saved(saved), true))
 }
 
 /// Every change of a clip's label, oldest first.
@@ -127,17 +265,23 @@ pub async fn history(
     exec: impl Executor<'_, Database = Sqlite>,
     dataset: &str,
     clip: &ClipId,
-) -> anyhow::Result<Vec<AuditEntry>> {
-    type Row = (
-        String,
-        String,
-        Option<String>,
-        Option<String>,
-        String,
-        String,
-    );
+) -> anyhow::Result<Vec<LabelChange>> {
+    #[derive(sqlx::FromRow)]
+    struct Row {
+        reviewer: String,
+        at: String,
+        old_risk_objects: Option<String>,
+        old_note: Option<String>,
+        new_risk_objects: String,
+        new_note: String,
+        version: Option<i64>,
+        action: String,
+        old_state: Option<String>,
+        new_state: Option<String>,
+    }
     let rows: Vec<Row> = sqlx::query_as(
-        "SELECT reviewer, at, old_risk_objects, old_note, new_risk_objects, new_note
+        "SELECT reviewer, at, old_risk_objects, old_note, new_risk_objects, new_note, version,
+                action, old_state, new_state
          FROM review_audit WHERE dataset = ? AND clip_id = ? ORDER BY id",
     )
     .bind(dataset)
@@ -145,17 +289,42 @@ pub async fn history(
     .fetch_all(exec)
     .await
     .with_context(|| format!("cannot read the review history of {clip}"))?;
+    // Rows from before schema version 2 have no JSON state: rebuild it from the old columns.
+    let legacy = |risk: &str, note: &str| -> anyhow::Result<LabelState> {
+        let risk_objects: Vec<TrackId> = parse_removal(risk, "review_audit.risk_objects")?.into();
+        Ok(LabelState {
+            cause: if risk_objects.is_empty() {
+                LabelCause::None
+            } else {
+                LabelCause::Object
+            },
+            risk_objects,
+            ambiguous: false,
+            comment: note.to_owned(),
+        })
+    };
     rows.into_iter()
-        .map(|(reviewer, at, old_risk, old_note, new_risk, new_note)| {
-            Ok(AuditEntry {
-                reviewer,
-                at,
-                old_risk_objects: old_risk
-                    .map(|r| parse_removal(&r, "review_audit.old_risk_objects"))
-                    .transpose()?,
-                old_note,
-                new_risk_objects: parse_removal(&new_risk, "review_audit.new_risk_objects")?,
-                new_note,
+        .enumerate()
+        .map(|(i, r)| {
+            let before = match (&r.old_state, &r.old_risk_objects) {
+                (Some(json), _) => Some(parse_json(json, "review_audit.old_state")?),
+                (None, Some(risk)) => Some(legacy(risk, r.old_note.as_deref().unwrap_or(""))?),
+                (None, None) => None,
+            };
+            let after = match &r.new_state {
+                Some(json) => parse_json(json, "review_audit.new_state")?,
+                None => legacy(&r.new_risk_objects, &r.new_note)?,
+            };
+            Ok(LabelChange {
+                version: match r.version {
+                    Some(v) => super::to_u32(v, "review_audit.version")?,
+                    None => u32::try_from(i + 1).unwrap_or(u32::MAX),
+                },
+                reviewer: r.reviewer,
+                at: r.at,
+                action: r.action,
+                before,
+                after,
             })
         })
         .collect()

@@ -13,7 +13,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use causeway_core::{
-    Clip, ClipId, Operator, RemovalSet, TrackId, TrackScore, WindowRef, WindowResult,
+    Clip, ClipId, decision, Operator, RemovalSet, TrackId, TrackScore, WindowRef, WindowResult,
 };
 
 use super::error::{EngineError, Result};
@@ -34,7 +34,8 @@ pub enum Batching {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EngineOptions {
-    /// P(go) at or above this counts as `go` (for the factual run and for a removal).
+    /// P(go) strictly above this counts as `go` (for the factual run and for a removal;
+    /// [`causeway_core::decision::says_go`]).
     pub threshold: f32,
     pub batching: Batching,
     /// Most frames per encoder call when filling the timeline cache.
@@ -138,28 +139,7 @@ impl Engine {
     /// The removal sets [`Engine::timeline_passes`] will evaluate for each window of `clip`,
     /// known from the clip's tracks alone (no images): lets a caller skip cached work.
     pub fn planned_removals(&self, clip: &Clip) -> Vec<(WindowRef, Vec<RemovalSet>)> {
-        let t = self.model.window_frames();
-        (t.saturating_sub(1)..clip.frames.len())
-            .map(|end| {
-                let window = WindowRef {
-                    end_frame: end as u32,
-                    len: t as u32,
-                };
-                let removals = if self.model.has_attention() {
-                    vec![RemovalSet::factual()]
-                } else {
-                    let mut present: Vec<TrackId> = clip
-                        .tracks
-                        .iter()
-                        .filter(|tr| tr.box_at(end as u32).is_some())
-                        .map(|tr| tr.id)
-                        .collect();
-                    present.sort_unstable();
-                    removal_sets(&present)
-                };
-                (window, removals)
-            })
-            .collect()
+        plan_removals(clip, self.model.window_frames(), self.model.has_attention())
     }
 
     /// Checks that `end_frame` names a full window of the clip.
@@ -425,6 +405,38 @@ impl Engine {
     }
 }
 
+/// The removal sets of every window of `clip` for a model with `window_frames` frames per
+/// window: the factual pass and one single-track removal per track of the window's last frame
+/// (the attention variant: the factual pass only). Known from the tracks alone, so callers can
+/// look up what is cached before decoding a frame.
+pub fn plan_removals(
+    clip: &Clip,
+    window_frames: usize,
+    attention: bool,
+) -> Vec<(WindowRef, Vec<RemovalSet>)> {
+    (window_frames.saturating_sub(1)..clip.frames.len())
+        .map(|end| {
+            let window = WindowRef {
+                end_frame: end as u32,
+                len: window_frames as u32,
+            };
+            let removals = if attention {
+                vec![RemovalSet::factual()]
+            } else {
+                let mut present: Vec<TrackId> = clip
+                    .tracks
+                    .iter()
+                    .filter(|tr| tr.box_at(end as u32).is_some())
+                    .map(|tr| tr.id)
+                    .collect();
+                present.sort_unstable();
+                removal_sets(&present)
+            };
+            (window, removals)
+        })
+        .collect()
+}
+
 /// Factual first, then one single-track removal per candidate.
 pub(crate) fn removal_sets(candidates: &[TrackId]) -> Vec<RemovalSet> {
     std::iter::once(RemovalSet::factual())
@@ -433,38 +445,8 @@ pub(crate) fn removal_sets(candidates: &[TrackId]) -> Vec<RemovalSet> {
 }
 
 /// P(go) = softmax(logits)[go], computed stably.
-pub(crate) fn p_go_of(logits: &[f32; 2]) -> f32 {
+pub fn p_go_of(logits: &[f32; 2]) -> f32 {
     1.0 / (1.0 + (logits[1] - logits[0]).exp())
-}
-
-/// The highest score; ties go to the lower track id so results are reproducible; NaN never
-/// wins.
-fn argmax(scores: &[TrackScore]) -> Option<&TrackScore> {
-    scores
-        .iter()
-        .filter(|s| !s.p_go_removed.is_nan())
-        .fold(None, |best: Option<&TrackScore>, s| match best {
-            Some(b)
-                if b.p_go_removed > s.p_go_removed
-                    || (b.p_go_removed == s.p_go_removed && b.track < s.track) =>
-            {
-                Some(b)
-            }
-            _ => Some(s),
-        })
-}
-
-/// The paper's decision (Algorithm 2: argmax_k P(go | k removed)), except that a window the
-/// model already calls `go` (factual P(go) > threshold) has no risk object, nor does one where
-/// no single removal lifts P(go) over the threshold. The same rule as
-/// `causeway_core::metrics::select_risk_object`, which the store applies to stored rows.
-pub fn decide(factual_p_go: f32, scores: &[TrackScore], threshold: f32) -> Option<TrackId> {
-    if factual_p_go > threshold {
-        return None;
-    }
-    argmax(scores)
-        .filter(|best| best.p_go_removed > threshold)
-        .map(|best| best.track)
 }
 
 /// Every forward pass of one window — what the store keeps, one row per removal set.
@@ -505,7 +487,7 @@ impl WindowPasses {
                         p_go_removed: *w,
                     })
                     .collect();
-                let predicted = argmax(&scores).map(|s| s.track);
+                let predicted = decision::attention_risk_object(factual, &scores, threshold);
                 (scores, predicted)
             }
             None => {
@@ -521,7 +503,8 @@ impl WindowPasses {
                         _ => None,
                     })
                     .collect();
-                let predicted = factual.and_then(|f| decide(f, &scores, threshold));
+                let predicted = factual
+                    .and_then(|f| decision::abstaining_risk_object(Some(f), &scores, threshold));
                 (scores, predicted)
             }
         };
@@ -538,44 +521,6 @@ impl WindowPasses {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn scores(p: &[(u32, f32)]) -> Vec<TrackScore> {
-        p.iter()
-            .map(|(t, p)| TrackScore {
-                track: TrackId(*t),
-                p_go_removed: *p,
-            })
-            .collect()
-    }
-
-    #[test]
-    fn the_risk_object_is_the_removal_that_most_frees_the_ego() {
-        let s = scores(&[(2, 0.6), (7, 0.9), (4, 0.1)]);
-        assert_eq!(decide(0.2, &s, 0.5), Some(TrackId(7)));
-    }
-
-    #[test]
-    fn a_window_already_predicted_go_has_no_risk_object() {
-        assert_eq!(decide(0.8, &scores(&[(1, 0.99)]), 0.5), None);
-    }
-
-    #[test]
-    fn no_risk_object_when_no_single_removal_reaches_go() {
-        assert_eq!(decide(0.1, &scores(&[(1, 0.4), (2, 0.5)]), 0.5), None);
-        assert_eq!(decide(0.1, &[], 0.5), None);
-    }
-
-    #[test]
-    fn ties_go_to_the_lower_track_id_and_nan_never_wins() {
-        assert_eq!(
-            decide(0.1, &scores(&[(9, 0.8), (3, 0.8)]), 0.5),
-            Some(TrackId(3))
-        );
-        assert_eq!(
-            decide(0.1, &scores(&[(1, f32::NAN), (5, 0.7)]), 0.5),
-            Some(TrackId(5))
-        );
-    }
 
     #[test]
     fn p_go_is_the_softmax_of_the_go_logit() {

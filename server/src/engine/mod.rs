@@ -29,10 +29,10 @@ pub mod worker;
 
 pub use card::ModelCard;
 pub use engine::{
-    Batching, ENGINE_VERSION, Engine, EngineOptions, EngineStats, WindowPasses, decide,
+    Batching, ENGINE_VERSION, Engine, EngineOptions, EngineStats, WindowPasses, p_go_of, plan_removals,
 };
 pub use error::EngineError;
 pub use model::{Model, SessionOptions};
 pub use preprocess::PreparedClip;
 pub use runtime::Runtime;
-pub use worker::{Request, Response, Worker, WorkerHandle};
+pub use worker::{LoadedModel, Request, Response, Worker, WorkerHandle};

@@ -14,7 +14,8 @@ use std::thread::JoinHandle;
 use causeway_core::{Operator, RemovalSet, WindowResult};
 use tokio::sync::{mpsc, oneshot};
 
-use super::engine::Engine;
+use super::card::ModelCard;
+use super::engine::{Engine, WindowPasses};
 use super::error::{EngineError, Result};
 use super::preprocess::PreparedClip;
 use super::runtime::panic_message;
@@ -40,6 +41,18 @@ pub enum Request {
         clip: Arc<PreparedClip>,
         operator: Operator,
     },
+    /// [`Engine::logits`]: raw logits of what-if removal sets (what the store keeps).
+    Logits {
+        clip: Arc<PreparedClip>,
+        end_frame: u32,
+        operator: Operator,
+        removals: Vec<RemovalSet>,
+    },
+    /// [`Engine::timeline_passes`]: every forward pass of every window, with reuse.
+    TimelinePasses {
+        clip: Arc<PreparedClip>,
+        operator: Operator,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -47,6 +60,8 @@ pub enum Response {
     Window(WindowResult),
     PGo(Vec<f32>),
     Timeline(Vec<WindowResult>),
+    Logits(Vec<[f32; 2]>),
+    Passes(Vec<WindowPasses>),
 }
 
 struct Job {
@@ -66,7 +81,20 @@ pub struct Worker {
 #[derive(Debug, Clone)]
 pub struct WorkerHandle {
     queue: mpsc::Sender<Job>,
-    model_sha256: Arc<str>,
+    model: Arc<LoadedModel>,
+}
+
+/// What the worker's model is, known once it has loaded: what callers need to prepare clips
+/// for it and to key its results, without a round trip to the worker thread.
+#[derive(Debug, Clone)]
+pub struct LoadedModel {
+    pub sha256: String,
+    pub card: ModelCard,
+    /// The card file as JSON (stored with the model's registration).
+    pub card_path: std::path::PathBuf,
+    pub monolithic_path: std::path::PathBuf,
+    pub attention: bool,
+    pub window_frames: usize,
 }
 
 impl Worker {
@@ -77,7 +105,7 @@ impl Worker {
         F: FnOnce() -> Result<Engine> + Send + 'static,
     {
         let (queue, mut jobs) = mpsc::channel::<Job>(capacity.max(1));
-        let (loaded_tx, loaded_rx) = std::sync::mpsc::sync_channel::<Result<String>>(1);
+        let (loaded_tx, loaded_rx) = std::sync::mpsc::sync_channel::<Result<LoadedModel>>(1);
         let thread = std::thread::Builder::new()
             .name("causeway-engine".into())
             .spawn(move || {
@@ -95,7 +123,15 @@ impl Worker {
                         return;
                     }
                 };
-                let _ = loaded_tx.send(Ok(engine.model().sha256().to_owned()));
+                let model = engine.model();
+                let _ = loaded_tx.send(Ok(LoadedModel {
+                    sha256: model.sha256().to_owned(),
+                    card: model.card().clone(),
+                    card_path: model.card_path().to_owned(),
+                    monolithic_path: model.monolithic_path().to_owned(),
+                    attention: model.has_attention(),
+                    window_frames: model.window_frames(),
+                }));
                 drop(loaded_tx);
                 while let Some(job) = jobs.blocking_recv() {
                     let answer = catch_unwind(AssertUnwindSafe(|| serve(&mut engine, job.request)))
@@ -110,13 +146,13 @@ impl Worker {
                 }
             })
             .map_err(|e| EngineError::Worker(format!("cannot start the worker thread: {e}")))?;
-        let sha = loaded_rx
+        let model = loaded_rx
             .recv()
             .map_err(|_| EngineError::Worker("the worker thread stopped while loading".into()))??;
         Ok(Self {
             handle: WorkerHandle {
                 queue,
-                model_sha256: sha.into(),
+                model: Arc::new(model),
             },
             thread: Some(thread),
         })
@@ -143,7 +179,12 @@ impl Worker {
 impl WorkerHandle {
     /// SHA-256 of the model the worker runs (for cache keys).
     pub fn model_sha256(&self) -> &str {
-        &self.model_sha256
+        &self.model.sha256
+    }
+
+    /// The loaded model's identity and card.
+    pub fn model(&self) -> &LoadedModel {
+        &self.model
     }
 
     /// Queues a request, waiting while the queue is full; await the answer.
@@ -203,5 +244,16 @@ fn serve(engine: &mut Engine, request: Request) -> Result<Response> {
         Request::Timeline { clip, operator } => {
             engine.timeline(&clip, operator).map(Response::Timeline)
         }
+        Request::Logits {
+            clip,
+            end_frame,
+            operator,
+            removals,
+        } => engine
+            .logits(&clip, end_frame, operator, &removals)
+            .map(Response::Logits),
+        Request::TimelinePasses { clip, operator } => engine
+            .timeline_passes(&clip, operator)
+            .map(Response::Passes),
     }
 }

@@ -12,13 +12,14 @@
 //! [`render`] turns it into the aligned text and markdown tables. Keeping the numbers apart from
 //! their layout is what lets the API serve the same table to the browser later.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
 use anyhow::Context as _;
-use causeway_core::metrics::{self, FlagRule, Metrics};
-use causeway_core::{Clip, Operator, Scenario, Split, WindowRef, WindowResult};
-use serde::Serialize;
+use causeway_core::metrics::{self, FlagRule};
+use causeway_core::api::{LabelCause, LabelState};
+use causeway_core::{Cause, Clip, ClipId, Operator, Scenario, Split, WindowRef, WindowResult};
+pub use causeway_core::table::{MethodKind, MethodRow, Table};
 use sha2::{Digest, Sha256};
 
 use crate::db::{self, Db, results::StoredMethod};
@@ -90,43 +91,18 @@ impl Default for Options {
 /// The paper's window length.
 pub const DEFAULT_WINDOW_LEN: u32 = 3;
 
-/// One method's row of metrics.
-#[derive(Debug, Clone, Serialize)]
-pub struct MethodRow {
-    /// e.g. `causeway-synth-v1 conv-mask`, `attention (causeway-synth-v1-attention)`, `random`.
-    pub method: String,
-    pub kind: MethodKind,
-    /// A baseline that reads the simulator's exact state ([`Baseline::oracle_state`]).
-    pub oracle_state: bool,
-    pub model_sha256: Option<String>,
-    pub operator: Option<Operator>,
-    pub scenarios: BTreeMap<Scenario, Metrics>,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum MethodKind {
-    Intervention,
-    Attention,
-    Baseline,
-}
-
-/// The whole evaluation.
-#[derive(Debug, Clone, Serialize)]
-pub struct Table {
-    pub dataset: String,
-    pub split: Split,
-    pub window_len: u32,
-    pub threshold: f32,
-    /// Scenarios with clips in the split, in [`Scenario::ALL`] order.
-    pub scenarios: Vec<Scenario>,
-    /// Clips per scenario.
-    pub clips: BTreeMap<Scenario, usize>,
-    pub methods: Vec<MethodRow>,
-}
-
 /// Builds the table from the store (see the module doc).
 pub async fn evaluate(db: &Db, options: &Options) -> anyhow::Result<Table> {
+    evaluate_with(db, options, &HashMap::new()).await
+}
+
+/// [`evaluate`] with some clips' ground truth replaced (reviewers' labels, by clip id): their
+/// risk object set and cause are the label's.
+pub async fn evaluate_with(
+    db: &Db,
+    options: &Options,
+    overrides: &HashMap<ClipId, LabelState>,
+) -> anyhow::Result<Table> {
     let pool = db.pool();
     let dataset = db::datasets::resolve(pool, options.dataset.as_deref()).await?;
     let summaries = db::clips::list(pool, Some(dataset.id), Some(options.split)).await?;
@@ -141,7 +117,17 @@ pub async fn evaluate(db: &Db, options: &Options) -> anyhow::Result<Table> {
         let loaded = db::clips::load_clip(pool, summary.key)
             .await?
             .with_context(|| format!("clip {} vanished while evaluating", summary.id))?;
-        clips.push(loaded.clip);
+        let mut clip = loaded.clip;
+        if let Some(label) = overrides.get(&clip.id) {
+            clip.risk_objects = label.risk_objects.clone();
+            clip.cause = match label.cause {
+                LabelCause::Object => Cause::Object,
+                LabelCause::TrafficLight => Cause::TrafficLight,
+                LabelCause::StopSign => Cause::StopSign,
+                LabelCause::Other | LabelCause::None => Cause::None,
+            };
+        }
+        clips.push(clip);
     }
 
     let mut stored = db::results::stored_methods(pool, dataset.id).await?;
@@ -204,6 +190,7 @@ pub async fn evaluate(db: &Db, options: &Options) -> anyhow::Result<Table> {
                 dataset.id,
                 &method.model_sha256,
                 Some(options.split),
+                options.threshold,
             )
             .await?;
             methods.push(MethodRow {
@@ -221,6 +208,7 @@ pub async fn evaluate(db: &Db, options: &Options) -> anyhow::Result<Table> {
                 &method.model_sha256,
                 method.operator,
                 Some(options.split),
+                options.threshold,
             )
             .await?;
             methods.push(MethodRow {

@@ -1,0 +1,642 @@
+//! The JSON API's bodies: what `causeway serve` encodes and the browser decodes, defined once.
+//!
+//! Why here: the frontend depends only on `causeway-core`, so every type both sides speak lives
+//! in this crate (no copies that drift). These are plain serde structs — no I/O, wasm-safe.
+//! The server derives its OpenAPI document from the routes, which name these types.
+//!
+//! Identity: a clip is addressed by [`ClipKey`], an opaque integer the store assigns (stable
+//! for as long as its data set is not re-imported with `--replace`).
+
+use std::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use crate::dataset::{Behaviour, Category, Cause, Counterfactual, FrameRange, Scenario, Split};
+use crate::ids::{ClipId, TrackId};
+use crate::inference::{Operator, TrackScore, WindowRef};
+use crate::table::Table;
+
+/// The opaque id of an imported clip, used by every `/api/clips/{id}` route.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema), schema(value_type = i64))]
+#[serde(transparent)]
+pub struct ClipKey(pub i64);
+
+impl ClipKey {
+    /// Parses a path segment: a positive decimal integer.
+    pub fn parse(s: &str) -> Option<Self> {
+        if s.is_empty() || s.len() > 18 || !s.bytes().all(|b| b.is_ascii_digit()) {
+            return None;
+        }
+        s.parse::<i64>().ok().filter(|k| *k > 0).map(ClipKey)
+    }
+}
+
+impl fmt::Display for ClipKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Errors
+
+/// Every error response: `{"error": {"code", "message"}}`, plus the current label on a 409.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ErrorBody {
+    pub error: ErrorDetail,
+    /// A version conflict (409) carries the label as it is now, so the client can show it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub current: Option<ReviewLabel>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ErrorDetail {
+    /// Stable, machine-readable: `not_found`, `bad_request`, `unauthorized`, `forbidden`,
+    /// `csrf`, `version_conflict`, `busy`, `payload_too_large`, `rate_limited`, `internal`, …
+    pub code: String,
+    /// What happened and what to do, for a person.
+    pub message: String,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Accounts
+
+/// What a user may do. Ordered: each role can do everything the ones before it can.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// Read everything, presenter mode.
+    Viewer,
+    /// + labels and what-if interventions.
+    Reviewer,
+    /// + users.
+    Admin,
+}
+
+impl Role {
+    pub const ALL: [Role; 3] = [Role::Viewer, Role::Reviewer, Role::Admin];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Role::Viewer => "viewer",
+            Role::Reviewer => "reviewer",
+            Role::Admin => "admin",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|r| r.as_str() == s)
+    }
+
+    pub fn can_review(self) -> bool {
+        self >= Role::Reviewer
+    }
+}
+
+impl fmt::Display for Role {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for Role {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::parse(s).ok_or_else(|| format!("unknown role {s:?} (one of viewer, reviewer, admin)"))
+    }
+}
+
+/// `GET /api/session`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct SessionInfo {
+    /// `None` when nobody is logged in (then only `POST /api/login` is open).
+    pub user: Option<String>,
+    pub role: Option<Role>,
+    /// Single-user local mode: loopback bind and no accounts; the user is `local`.
+    pub local_mode: bool,
+    /// Send back in `X-CSRF-Token` on every state-changing request.
+    pub csrf_token: String,
+}
+
+/// `POST /api/login`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct LoginRequest {
+    pub username: String,
+    pub password: String,
+}
+
+/// `GET /api/users` (admin).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct UserInfo {
+    pub name: String,
+    pub role: Role,
+    pub created_at: String,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Catalogue
+
+/// `GET /api/datasets`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct DatasetInfo {
+    pub name: String,
+    pub clips: u64,
+    /// Clips per split.
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    pub splits: Vec<(Split, u64)>,
+    /// The generator that wrote it (`causeway-sim 0.1.0 …`), when the manifest says.
+    pub generator: Option<String>,
+    pub imported_at: String,
+}
+
+/// `GET /api/models`: a model whose results the store holds or the server runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ModelInfo {
+    pub name: String,
+    pub sha256: String,
+    pub variant: String,
+    /// Loaded by this server: what-if and timeline requests can be computed.
+    pub served: bool,
+    /// A newer graph with the same name is served: these results are of a superseded model.
+    pub stale: bool,
+    /// Attention variant (its scores are attention weights, not interventions).
+    pub attention: bool,
+    /// Operators with stored results.
+    pub operators: Vec<Operator>,
+    /// One line from the card: input size, window, what it was trained on.
+    pub summary: String,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Clip list
+
+/// A clip's outcome under the selected model × operator at its judged window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// The abstaining rule names a ground-truth risk object, or (no object to find) names none.
+    Correct,
+    /// It names an object that is not a ground-truth risk object.
+    Wrong,
+    /// It gives no answer where there is an object to find.
+    Abstained,
+}
+
+impl Verdict {
+    pub const ALL: [Verdict; 3] = [Verdict::Correct, Verdict::Wrong, Verdict::Abstained];
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verdict::Correct => "correct",
+            Verdict::Wrong => "wrong",
+            Verdict::Abstained => "abstained",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|v| v.as_str() == s)
+    }
+}
+
+/// Triage buckets of the clip list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum Bucket {
+    /// The model blames an object that is not a ground-truth risk object.
+    WrongObject,
+    /// The top two risk scores are within 0.1 of each other.
+    LowMargin,
+    /// There is a ground-truth risk object, but no single removal lets the model go.
+    NoObjectExplains,
+    /// No object is to blame (go / no-object stop), but the model blames one.
+    FalseAlarm,
+    /// A reviewer's label differs from the data set's ground truth.
+    DisagreesWithReview,
+}
+
+impl Bucket {
+    pub const ALL: [Bucket; 5] = [
+        Bucket::WrongObject,
+        Bucket::LowMargin,
+        Bucket::NoObjectExplains,
+        Bucket::FalseAlarm,
+        Bucket::DisagreesWithReview,
+    ];
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Bucket::WrongObject => "wrong_object",
+            Bucket::LowMargin => "low_margin",
+            Bucket::NoObjectExplains => "no_object_explains",
+            Bucket::FalseAlarm => "false_alarm",
+            Bucket::DisagreesWithReview => "disagrees_with_review",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|b| b.as_str() == s)
+    }
+    /// The bucket in words, for a sidebar.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Bucket::WrongObject => "blames the wrong object",
+            Bucket::LowMargin => "two objects nearly tie",
+            Bucket::NoObjectExplains => "no single removal explains the stop",
+            Bucket::FalseAlarm => "blames an object where none is to blame",
+            Bucket::DisagreesWithReview => "reviewer disagrees with the data set",
+        }
+    }
+}
+
+/// The margin below which a clip is in [`Bucket::LowMargin`].
+pub const LOW_MARGIN: f32 = 0.1;
+
+/// One row of `GET /api/clips`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ClipListItem {
+    pub id: ClipKey,
+    pub dataset: String,
+    pub clip: ClipId,
+    pub scenario: Scenario,
+    pub split: Split,
+    pub cause: Cause,
+    /// `None` when the selected model × operator has no results for the clip yet.
+    pub verdict: Option<Verdict>,
+    /// Top-two risk score gap at the judged window.
+    pub margin: Option<f32>,
+    pub factual_p_go: Option<f32>,
+    /// The abstaining rule's answer at the judged window.
+    pub predicted: Option<TrackId>,
+    /// The effective ground truth (the reviewer's label where there is one).
+    pub risk_objects: Vec<TrackId>,
+    pub reviewed: bool,
+    pub buckets: Vec<Bucket>,
+    /// URL of a frame to show in a grid.
+    pub thumbnail: String,
+}
+
+/// How many clips of the filtered set (before paging) have each value.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Facets {
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    pub scenario: Vec<(String, u64)>,
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    pub split: Vec<(String, u64)>,
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    pub cause: Vec<(String, u64)>,
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    pub verdict: Vec<(String, u64)>,
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    pub reviewed: Vec<(String, u64)>,
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    pub bucket: Vec<(String, u64)>,
+}
+
+/// `GET /api/clips`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ClipList {
+    pub items: Vec<ClipListItem>,
+    /// Clips matching the filter, before `limit` / `offset`.
+    pub total: u64,
+    pub facets: Facets,
+    /// The model × operator the verdicts are of.
+    pub model: Option<ModelRef>,
+    pub operator: Operator,
+}
+
+/// A model named by its graph.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ModelRef {
+    pub name: String,
+    pub sha256: String,
+}
+
+// ---------------------------------------------------------------------------------------------
+// One clip
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct FrameInfo {
+    pub index: u32,
+    pub timestamp_s: f64,
+    /// `/api/clips/{id}/frames/{index}`.
+    pub url: String,
+    pub behaviour: Behaviour,
+    pub ego_speed_mps: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct TrackInfo {
+    pub id: TrackId,
+    pub category: Category,
+    /// One per frame where the track is visible: `[x1, y1, x2, y2]` in image pixels.
+    pub boxes: Vec<crate::dataset::TrackBox>,
+}
+
+/// The data set's own ground truth (never edited; reviewers' labels are separate).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct GroundTruth {
+    pub risk_objects: Vec<TrackId>,
+    pub cause: Cause,
+    /// Simulated clips: what the ego would have done without each track (or group).
+    pub counterfactuals: Vec<Counterfactual>,
+}
+
+/// One window's intervention result, as the model produced it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct WindowScores {
+    pub window: WindowRef,
+    pub factual_p_go: f32,
+    /// P(go | track removed) for every track of the window's last frame, by track id. For an
+    /// attention-variant model: the attention weight of each object.
+    pub scores: Vec<TrackScore>,
+    /// The paper's rule: arg max over `scores`.
+    pub risk_object: Option<TrackId>,
+    /// The abstaining rule: `risk_object`, unless the factual pass already says go or no
+    /// single removal reaches go.
+    pub abstaining_risk_object: Option<TrackId>,
+}
+
+/// Where a set of numbers came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Provenance {
+    pub model: ModelRef,
+    pub operator: Operator,
+    pub engine_version: String,
+    /// When the earliest of these numbers was computed (ISO-8601 UTC).
+    pub computed_at: String,
+}
+
+/// The results of one model × operator on a clip's windows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ClipResults {
+    pub provenance: Provenance,
+    /// A newer graph of the same model name is served: these numbers are of a superseded one.
+    pub stale: bool,
+    pub attention: bool,
+    pub threshold: f32,
+    pub windows: Vec<WindowScores>,
+}
+
+/// `GET /api/clips/{id}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ClipDetail {
+    pub id: ClipKey,
+    pub dataset: String,
+    pub clip: ClipId,
+    pub scenario: Scenario,
+    pub split: Split,
+    pub fps: f64,
+    pub image_width: u32,
+    pub image_height: u32,
+    pub frames: Vec<FrameInfo>,
+    pub tracks: Vec<TrackInfo>,
+    pub labelled_window: Option<FrameRange>,
+    pub ground_truth: GroundTruth,
+    pub label: Option<ReviewLabel>,
+    /// The selected model × operator (`?model=&operator=`, default: the first served model,
+    /// conv-mask); `None` when it has no results for this clip and none could be computed.
+    pub results: Option<ClipResults>,
+    /// Every model × operator with stored results for this clip.
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    pub available: Vec<(ModelRef, Operator)>,
+    /// The model's window length T (frames per window).
+    pub window_len: u32,
+}
+
+// ---------------------------------------------------------------------------------------------
+// What-if and timeline
+
+/// `POST /api/clips/{id}/interventions`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct InterventionRequest {
+    /// A model's name or sha256 (prefix of ≥ 6); default: the first served model.
+    #[serde(default)]
+    pub model: Option<String>,
+    #[serde(default)]
+    pub operator: Option<Operator>,
+    pub window_end: u32,
+    /// Any set of tracks of the clip; empty = the factual pass.
+    pub removed: Vec<TrackId>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct InterventionResponse {
+    pub p_go: f32,
+    pub factual_p_go: f32,
+    /// Served from the store's cache, not computed now.
+    pub cached: bool,
+    /// Time to answer (the forward passes, when computed).
+    pub elapsed_ms: f64,
+    pub removed: Vec<TrackId>,
+    pub window: WindowRef,
+    pub model: ModelRef,
+    pub operator: Operator,
+}
+
+/// `GET /api/clips/{id}/timeline`: P(go) per window over the whole clip.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Timeline {
+    pub model: ModelRef,
+    pub operator: Operator,
+    pub windows: Vec<WindowScores>,
+    /// Every number came from the store (nothing was computed for this request).
+    pub cached: bool,
+    pub elapsed_ms: f64,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Labels
+
+/// Why the driver stopped, in a reviewer's words.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum LabelCause {
+    Object,
+    TrafficLight,
+    StopSign,
+    Other,
+    None,
+}
+
+impl LabelCause {
+    pub const ALL: [LabelCause; 5] = [
+        LabelCause::Object,
+        LabelCause::TrafficLight,
+        LabelCause::StopSign,
+        LabelCause::Other,
+        LabelCause::None,
+    ];
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LabelCause::Object => "object",
+            LabelCause::TrafficLight => "traffic_light",
+            LabelCause::StopSign => "stop_sign",
+            LabelCause::Other => "other",
+            LabelCause::None => "none",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.as_str() == s)
+    }
+}
+
+/// The editable part of a label.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct LabelState {
+    /// Tracks that made the driver stop (sorted, no duplicates); empty when no object did.
+    pub risk_objects: Vec<TrackId>,
+    pub cause: LabelCause,
+    pub ambiguous: bool,
+    pub comment: String,
+}
+
+/// A clip's current review label.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ReviewLabel {
+    #[serde(flatten)]
+    pub state: LabelState,
+    /// 1 for the first save; each change adds one.
+    pub version: u32,
+    pub reviewer: String,
+    pub updated_at: String,
+}
+
+/// `PUT /api/clips/{id}/label`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct LabelUpdate {
+    pub risk_objects: Vec<TrackId>,
+    pub cause: LabelCause,
+    #[serde(default)]
+    pub ambiguous: bool,
+    #[serde(default)]
+    pub comment: String,
+    /// The version this edit was based on: 0 for a clip never labelled.
+    pub version: u32,
+}
+
+/// The answer to a label save or undo.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct LabelSaved {
+    pub version: u32,
+    pub label: ReviewLabel,
+}
+
+/// `POST /api/clips/{id}/label/undo`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct UndoRequest {
+    /// The current version (the one to undo).
+    pub version: u32,
+}
+
+/// One row of `GET /api/clips/{id}/label/history`, oldest first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct LabelChange {
+    /// The version this change produced.
+    pub version: u32,
+    pub reviewer: String,
+    pub at: String,
+    /// `set` or `undo`.
+    pub action: String,
+    pub before: Option<LabelState>,
+    pub after: LabelState,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Metrics and export
+
+/// `GET /api/metrics`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct MetricsResponse {
+    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
+    pub table: Table,
+    /// Clips of the split whose ground truth was replaced by a reviewer's label.
+    pub overridden_clips: u64,
+    /// Reviewed clips of the split, and how many of those disagree with the data set.
+    pub reviewed_clips: u64,
+    pub disagreeing_clips: u64,
+    pub total_clips: u64,
+}
+
+/// One row of `GET /api/export?format=json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ExportRow {
+    pub dataset: String,
+    pub clip: ClipId,
+    pub scenario: Scenario,
+    /// The data set's ground truth, for comparison.
+    pub dataset_risk_objects: Vec<TrackId>,
+    /// The reviewer's label, if any.
+    pub label: Option<ReviewLabel>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_clip_key_is_a_positive_integer_and_nothing_else() {
+        assert_eq!(ClipKey::parse("42"), Some(ClipKey(42)));
+        for bad in ["", "0", "-1", "1.5", "..", "1e3", "99999999999999999999", " 1"] {
+            assert_eq!(ClipKey::parse(bad), None, "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn a_label_round_trips_with_its_state_flattened() {
+        let label = ReviewLabel {
+            state: LabelState {
+                risk_objects: vec![TrackId(3)],
+                cause: LabelCause::Object,
+                ambiguous: false,
+                comment: "the van".into(),
+            },
+            version: 2,
+            reviewer: "ana".into(),
+            updated_at: "2026-12-15T10:00:00Z".into(),
+        };
+        let json = serde_json::to_value(&label).expect("encode");
+        assert_eq!(json["risk_objects"], serde_json::json!([3]));
+        assert_eq!(json["cause"], "object");
+        let back: ReviewLabel = serde_json::from_value(json).expect("decode");
+        assert_eq!(back, label);
+    }
+
+    #[test]
+    fn roles_are_ordered_by_what_they_may_do() {
+        assert!(Role::Admin.can_review());
+        assert!(Role::Reviewer.can_review());
+        assert!(!Role::Viewer.can_review());
+        assert_eq!("admin".parse::<Role>(), Ok(Role::Admin));
+        assert!("root".parse::<Role>().is_err());
+    }
+}

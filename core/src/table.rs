@@ -1,0 +1,48 @@
+//! The evaluation table: every method × scenario on one split of one data set. Plain data, in
+//! core so that `causeway evaluate --json`, the `/api/metrics` route and the browser's overview
+//! screen are one struct, encoded by the server and decoded by the frontend.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::dataset::{Scenario, Split};
+use crate::inference::Operator;
+use crate::metrics::Metrics;
+
+/// One method's row of metrics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MethodRow {
+    /// e.g. `causeway-synth-v1 conv-mask`, `attention (causeway-synth-v1-attention)`, `random`.
+    pub method: String,
+    pub kind: MethodKind,
+    /// A baseline that reads the simulator's exact bird's-eye state, which a real system would
+    /// have to estimate: an upper bound for a perception stack, not a peer.
+    #[serde(default)]
+    pub oracle_state: bool,
+    pub model_sha256: Option<String>,
+    pub operator: Option<Operator>,
+    pub scenarios: BTreeMap<Scenario, Metrics>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MethodKind {
+    Intervention,
+    Attention,
+    Baseline,
+}
+
+/// The whole evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Table {
+    pub dataset: String,
+    pub split: Split,
+    pub window_len: u32,
+    pub threshold: f32,
+    /// Scenarios with clips in the split, in [`Scenario::ALL`] order.
+    pub scenarios: Vec<Scenario>,
+    /// Clips per scenario.
+    pub clips: BTreeMap<Scenario, usize>,
+    pub methods: Vec<MethodRow>,
+}

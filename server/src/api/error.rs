@@ -1,0 +1,145 @@
+//! The API's one error type and its JSON body `{"error": {"code", "message"}}`. Every handler
+//! returns `Result<_, ApiError>`; service errors convert with `?`. A 500 tells the client only
+//! that something went wrong and which request id to quote; its cause goes to the log.
+
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use causeway_core::api::{ErrorBody, ErrorDetail, ReviewLabel};
+
+use crate::service;
+
+#[derive(Debug)]
+pub enum ApiError {
+    Service(service::Error),
+    /// No session (or an expired one).
+    Unauthorized,
+    /// Logged in, but the role may not do this.
+    Forbidden(String),
+    /// A state-changing request without the session's CSRF token.
+    Csrf,
+    /// Too many failed logins; retry after this many seconds.
+    RateLimited(u64),
+    /// Wrong user name or password.
+    BadLogin,
+    PayloadTooLarge(String),
+    UnsupportedMediaType,
+    NotFound(String),
+}
+
+impl From<service::Error> for ApiError {
+    fn from(e: service::Error) -> Self {
+        ApiError::Service(e)
+    }
+}
+
+impl From<anyhow::Error> for ApiError {
+    fn from(e: anyhow::Error) -> Self {
+        ApiError::Service(service::Error::Internal(e))
+    }
+}
+
+impl ApiError {
+    pub fn bad(field: impl Into<String>, message: impl Into<String>) -> Self {
+        ApiError::Service(service::Error::bad(field, message))
+    }
+}
+
+fn body(status: StatusCode, code: &str, message: String, current: Option<ReviewLabel>) -> Response {
+    let body = ErrorBody {
+        error: ErrorDetail {
+            code: code.to_owned(),
+            message,
+        },
+        current,
+    };
+    (status, axum::Json(body)).into_response()
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        use service::Error as S;
+        match self {
+            ApiError::Service(S::NotFound(m)) | ApiError::NotFound(m) => {
+                body(StatusCode::NOT_FOUND, "not_found", m, None)
+            }
+            ApiError::Service(S::BadRequest { field, message }) => body(
+                StatusCode::BAD_REQUEST,
+                "bad_request",
+                format!("{field}: {message}"),
+                None,
+            ),
+            ApiError::Service(e @ S::Conflict { .. }) => {
+                let message = format!(
+                    "{e}; reload it, then keep theirs or save yours again on top of it"
+                );
+                let S::Conflict { current } = e else {
+                    unreachable!("matched above")
+                };
+                body(StatusCode::CONFLICT, "version_conflict", message, current)
+            }
+            ApiError::Service(S::Busy) => {
+                let mut r = body(
+                    StatusCode::SERVICE_UNAVAILABLE,
+                    "busy",
+                    "the inference engine is busy; try again in a moment".into(),
+                    None,
+                );
+                r.headers_mut()
+                    .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+                r
+            }
+            ApiError::Service(S::Unavailable(m)) => {
+                body(StatusCode::UNPROCESSABLE_ENTITY, "model_not_served", m, None)
+            }
+            ApiError::Service(S::Internal(cause)) => {
+                tracing::error!(error = %format!("{cause:#}"), "internal error");
+                body(
+                    StatusCode::INTERNAL_SERVER_ERROR,
+                    "internal",
+                    "something went wrong on the server; it has been logged (quote the x-request-id header)".into(),
+                    None,
+                )
+            }
+            ApiError::Unauthorized => body(
+                StatusCode::UNAUTHORIZED,
+                "unauthorized",
+                "log in first (POST /api/login)".into(),
+                None,
+            ),
+            ApiError::Forbidden(m) => body(StatusCode::FORBIDDEN, "forbidden", m, None),
+            ApiError::Csrf => body(
+                StatusCode::FORBIDDEN,
+                "csrf",
+                "missing or wrong X-CSRF-Token header: send the csrf_token from GET /api/session".into(),
+                None,
+            ),
+            ApiError::RateLimited(seconds) => {
+                let mut r = body(
+                    StatusCode::TOO_MANY_REQUESTS,
+                    "rate_limited",
+                    format!("too many failed logins; try again in {seconds} s"),
+                    None,
+                );
+                if let Ok(v) = HeaderValue::from_str(&seconds.to_string()) {
+                    r.headers_mut().insert(header::RETRY_AFTER, v);
+                }
+                r
+            }
+            ApiError::BadLogin => body(
+                StatusCode::UNAUTHORIZED,
+                "bad_login",
+                "wrong user name or password".into(),
+                None,
+            ),
+            ApiError::PayloadTooLarge(m) => body(StatusCode::PAYLOAD_TOO_LARGE, "payload_too_large", m, None),
+            ApiError::UnsupportedMediaType => body(
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "unsupported_media_type",
+                "send the body as JSON with Content-Type: application/json".into(),
+                None,
+            ),
+        }
+    }
+}
+
+pub type ApiResult<T> = Result<T, ApiError>;

@@ -1,0 +1,181 @@
+//! The HTTP API of `causeway serve` (axum): JSON under `/api`, the built frontend at `/`.
+//!
+//! Why it is shaped so: handlers ([`routes`]) are thin doors onto [`crate::service`] — parse,
+//! check the role, call, encode — so the API adds no logic the command line lacks. Around
+//! them, in order from the outside: a request id on every request and its response (and in
+//! every log line of it), tracing, a timeout, gzip, the body limit, then [`auth::authenticate`]
+//! (who is asking; CSRF on state-changing requests). Errors are [`error::ApiError`], always
+//! JSON. The OpenAPI document is generated from the handlers' annotations ([`ApiDoc`]).
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+
+use axum::Router;
+use axum::extract::DefaultBodyLimit;
+use axum::http::{HeaderName, Request, StatusCode, header};
+use axum::response::{Html, IntoResponse, Response};
+use axum::routing::{get, post, put};
+use tower_http::compression::CompressionLayer;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::timeout::TimeoutLayer;
+use tower_http::trace::TraceLayer;
+use utoipa::OpenApi;
+
+use crate::service::Service;
+
+pub mod auth;
+pub mod error;
+pub mod extract;
+pub mod files;
+pub mod routes;
+
+/// What every handler shares.
+#[derive(Debug)]
+pub struct AppState {
+    pub service: Arc<Service>,
+    pub auth: auth::AuthMode,
+    /// The built frontend (`index.html` + wasm), if any.
+    pub static_dir: Option<PathBuf>,
+}
+
+#[derive(Debug, OpenApi)]
+#[openapi(
+    info(
+        title = "Causeway",
+        description = "Who made the driver stop? Clips, intervention results, live what-if removals and reviewers' labels. Every state-changing request needs the X-CSRF-Token header from GET /api/session."
+    ),
+    paths(
+        auth::session, auth::login, auth::logout,
+        routes::datasets, routes::models,
+        routes::list_clips, routes::clip, routes::frame,
+        routes::intervene, routes::timeline,
+        routes::put_label, routes::label_history, routes::undo_label,
+        routes::metrics, routes::export,
+        routes::list_users, routes::add_user, routes::remove_user,
+    )
+)]
+pub struct ApiDoc;
+
+async fn openapi() -> axum::Json<utoipa::openapi::OpenApi> {
+    axum::Json(ApiDoc::openapi())
+}
+
+/// The app's paths a person can bookmark: each is answered with the frontend's `index.html`.
+fn is_app_path(path: &str) -> bool {
+    path == "/"
+        || path == "/clips"
+        || path.starts_with("/clips/")
+        || path.starts_with("/present/")
+        || path == "/login"
+}
+
+/// Serves the built frontend: a file of it, or `index.html` for an app path.
+async fn frontend(
+    axum::extract::State(state): axum::extract::State<Arc<AppState>>,
+    uri: axum::http::Uri,
+) -> Response {
+    let path = uri.path();
+    let Some(dir) = state.static_dir.as_ref().filter(|d| d.join("index.html").is_file()) else {
+        return if is_app_path(path) {
+            Html(files::NO_FRONTEND).into_response()
+        } else {
+            error::ApiError::NotFound(format!("no such page {path:?}")).into_response()
+        };
+    };
+    let file = if is_app_path(path) {
+        Some(dir.join("index.html"))
+    } else {
+        // Only plain file names directly inside the build directory (wasm, js, css, icons).
+        let name = path.trim_start_matches('/');
+        (!name.is_empty()
+            && !name.contains('/')
+            && !name.starts_with('.')
+            && name.bytes().all(|b| b.is_ascii_alphanumeric() || b"._-".contains(&b)))
+        .then(|| dir.join(name))
+    };
+    let Some(file) = file.filter(|f| f.is_file()) else {
+        return error::ApiError::NotFound(format!("no such page {path:?}")).into_response();
+    };
+    let content_type = match file.extension().and_then(|e| e.to_str()) {
+        Some("html") => "text/html; charset=utf-8",
+        Some("js") => "text/javascript",
+        Some("wasm") => "application/wasm",
+        Some("css") => "text/css",
+        Some("svg") => "image/svg+xml",
+        Some("png") => "image/png",
+        Some("ico") => "image/x-icon",
+        _ => "application/octet-stream",
+    };
+    match tokio::fs::read(&file).await {
+        Ok(bytes) => {
+            let cache = if content_type.starts_with("text/html") {
+                "no-cache"
+            } else {
+                "public, max-age=300"
+            };
+            (
+                StatusCode::OK,
+                [(header::CONTENT_TYPE, content_type), (header::CACHE_CONTROL, cache)],
+                bytes,
+            )
+                .into_response()
+        }
+        Err(_) => error::ApiError::NotFound(format!("no such page {path:?}")).into_response(),
+    }
+}
+
+async fn api_not_found(uri: axum::http::Uri) -> error::ApiError {
+    error::ApiError::NotFound(format!("no API route {}", uri.path()))
+}
+
+/// The whole application.
+pub fn router(state: Arc<AppState>) -> Router {
+    let request_id = HeaderName::from_static("x-request-id");
+    let api = Router::new()
+        .route("/session", get(auth::session))
+        .route("/login", post(auth::login))
+        .route("/logout", post(auth::logout))
+        .route("/openapi.json", get(openapi))
+        .route("/datasets", get(routes::datasets))
+        .route("/models", get(routes::models))
+        .route("/clips", get(routes::list_clips))
+        .route("/clips/{id}", get(routes::clip))
+        .route("/clips/{id}/frames/{n}", get(routes::frame))
+        .route("/clips/{id}/interventions", post(routes::intervene))
+        .route("/clips/{id}/timeline", get(routes::timeline))
+        .route("/clips/{id}/label", put(routes::put_label))
+        .route("/clips/{id}/label/history", get(routes::label_history))
+        .route("/clips/{id}/label/undo", post(routes::undo_label))
+        .route("/metrics", get(routes::metrics))
+        .route("/export", get(routes::export))
+        .route("/users", get(routes::list_users).post(routes::add_user))
+        .route("/users/{name}", axum::routing::delete(routes::remove_user))
+        .fallback(api_not_found);
+    Router::new()
+        .nest("/api", api)
+        .fallback(frontend)
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            auth::authenticate,
+        ))
+        .layer(DefaultBodyLimit::max(extract::MAX_JSON_BYTES))
+        .layer(CompressionLayer::new())
+        .layer(TimeoutLayer::with_status_code(
+            StatusCode::SERVICE_UNAVAILABLE,
+            Duration::from_secs(60),
+        ))
+        .layer(
+            TraceLayer::new_for_http().make_span_with(|request: &Request<_>| {
+                let id = request
+                    .headers()
+                    .get("x-request-id")
+                    .and_then(|v| v.to_str().ok())
+                    .unwrap_or("-");
+                tracing::info_span!("request", id, method = %request.method(), path = %request.uri().path())
+            }),
+        )
+        .layer(PropagateRequestIdLayer::new(request_id.clone()))
+        .layer(SetRequestIdLayer::new(request_id, MakeRequestUuid))
+        .with_state(state)
+}

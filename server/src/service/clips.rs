@@ -1,0 +1,665 @@
+//! The clip list (filters, facets, triage buckets, verdicts) and one clip's detail.
+//!
+//! A clip's verdict is judged at one window, the *judged window*: the last `stop` frame of the
+//! labelled window (the moment the driver is stopping), or the clip's last frame when it has
+//! no labelled window. There the abstaining rule ([`causeway_core::decision`]) either names a
+//! ground-truth risk object (correct), names another (wrong), or says nothing (abstained; for
+//! a clip with no object to blame, saying nothing is correct). Ground truth is the reviewer's
+//! label where there is one, else the data set's.
+
+use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
+
+use causeway_core::api::{
+    Bucket, ClipDetail, ClipList, ClipListItem, ClipResults, Facets, FrameInfo, GroundTruth,
+    LOW_MARGIN, ModelRef, Provenance, ReviewLabel, TrackInfo, Verdict, WindowScores,
+};
+use causeway_core::metrics::iou;
+use causeway_core::{
+    Behaviour, Cause, Clip, ClipId, Operator, RemovalSet, Scenario, Split, TrackId, TrackScore,
+    WindowRef, WindowResult, decision,
+};
+
+use super::{Error, ModelChoice, Result, Service, lock};
+use crate::db::{self, ClipKey, clips::LoadedClip, results::StoredResult};
+
+/// The list's query, as strings: each is parsed here so an error names the parameter.
+#[derive(Debug, Clone, Default, serde::Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct ClipQuery {
+    pub dataset: Option<String>,
+    pub split: Option<String>,
+    pub scenario: Option<String>,
+    pub cause: Option<String>,
+    pub model: Option<String>,
+    pub operator: Option<String>,
+    pub verdict: Option<String>,
+    pub iou: Option<String>,
+    pub margin_below: Option<String>,
+    pub reviewed: Option<String>,
+    pub bucket: Option<String>,
+    pub sort: Option<String>,
+    pub limit: Option<String>,
+    pub offset: Option<String>,
+}
+
+/// What a cached list index depends on.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct IndexKey {
+    sha256: String,
+    operator: Operator,
+    iou_bits: u32,
+}
+
+/// Every clip of every data set with its verdict under one model × operator.
+#[derive(Debug)]
+pub struct ClipIndex {
+    fingerprint: (i64, i64),
+    rows: Vec<ClipListItem>,
+}
+
+/// Parses an operator parameter.
+pub fn parse_operator(field: &str, value: Option<&str>) -> Result<Option<Operator>> {
+    value
+        .filter(|v| !v.is_empty())
+        .map(|v| v.parse::<Operator>().map_err(|e| Error::bad(field, e)))
+        .transpose()
+}
+
+fn parse_with<T>(
+    field: &str,
+    value: &Option<String>,
+    parse: impl Fn(&str) -> Option<T>,
+    expected: &str,
+) -> Result<Option<T>> {
+    match value.as_deref().filter(|v| !v.is_empty()) {
+        None => Ok(None),
+        Some(v) => parse(v)
+            .map(Some)
+            .ok_or_else(|| Error::bad(field, format!("{v:?} is not one of {expected}"))),
+    }
+}
+
+fn enum_parse<T: serde::de::DeserializeOwned>(s: &str) -> Option<T> {
+    serde_json::from_value(serde_json::Value::String(s.to_owned())).ok()
+}
+
+fn parse_f32(field: &str, value: &Option<String>, range: (f32, f32)) -> Result<Option<f32>> {
+    match value.as_deref().filter(|v| !v.is_empty()) {
+        None => Ok(None),
+        Some(v) => match v.parse::<f32>() {
+            Ok(x) if x.is_finite() && x >= range.0 && x <= range.1 => Ok(Some(x)),
+            _ => Err(Error::bad(
+                field,
+                format!("{v:?} is not a number in [{}, {}]", range.0, range.1),
+            )),
+        },
+    }
+}
+
+fn parse_u64(field: &str, value: &Option<String>, max: u64) -> Result<Option<u64>> {
+    match value.as_deref().filter(|v| !v.is_empty()) {
+        None => Ok(None),
+        Some(v) => match v.parse::<u64>() {
+            Ok(x) if x <= max => Ok(Some(x)),
+            _ => Err(Error::bad(
+                field,
+                format!("{v:?} is not a whole number up to {max}"),
+            )),
+        },
+    }
+}
+
+/// The frame a clip is judged at (see the module doc).
+pub fn judged_frame(clip: &Clip) -> u32 {
+    let last = clip.frames.len().saturating_sub(1) as u32;
+    match clip.labelled_window {
+        Some(w) => (w.start..=w.end.min(last))
+            .rev()
+            .find(|&f| {
+                clip.frames
+                    .get(f as usize)
+                    .is_some_and(|fr| fr.behaviour == Behaviour::Stop)
+            })
+            .unwrap_or(w.end.min(last)),
+        None => last,
+    }
+}
+
+/// The effective ground truth of a clip: the reviewer's label, else the data set's.
+pub fn effective_risk(clip: &Clip, label: Option<&ReviewLabel>) -> Vec<TrackId> {
+    match label {
+        Some(l) => l.state.risk_objects.clone(),
+        None => clip.risk_objects.clone(),
+    }
+}
+
+/// Does the reviewer's label disagree with the data set's ground truth?
+pub fn disagrees(clip: &Clip, label: &ReviewLabel) -> bool {
+    let mut dataset = clip.risk_objects.clone();
+    dataset.sort_unstable();
+    let mut reviewed = label.state.risk_objects.clone();
+    reviewed.sort_unstable();
+    dataset != reviewed
+}
+
+/// Is `predicted` a ground-truth risk object at `frame`, by identity or box IoU above `iou_at`?
+fn matches_truth(clip: &Clip, frame: u32, predicted: TrackId, truth: &[TrackId], iou_at: f32) -> bool {
+    if truth.contains(&predicted) {
+        return true;
+    }
+    let box_of = |t: TrackId| {
+        clip.tracks
+            .iter()
+            .find(|tr| tr.id == t)
+            .and_then(|tr| tr.box_at(frame))
+            .map(|b| b.bbox)
+    };
+    let Some(pred) = box_of(predicted) else {
+        return false;
+    };
+    truth
+        .iter()
+        .filter_map(|t| box_of(*t))
+        .any(|gt| iou(pred, gt) > iou_at)
+}
+
+/// A clip's verdict, margin and buckets at its judged window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Judgement {
+    pub verdict: Verdict,
+    pub margin: Option<f32>,
+    pub buckets: Vec<Bucket>,
+    pub factual_p_go: Option<f32>,
+    pub predicted: Option<TrackId>,
+}
+
+pub fn judge(
+    clip: &Clip,
+    result: &WindowResult,
+    truth: &[TrackId],
+    label: Option<&ReviewLabel>,
+    iou_at: f32,
+    threshold: f32,
+) -> Judgement {
+    let frame = result.window.end_frame;
+    let predicted = result.predicted;
+    let margin = decision::margin(&result.scores);
+    let verdict = match (truth.is_empty(), predicted) {
+        (true, None) => Verdict::Correct,
+        (true, Some(_)) => Verdict::Wrong,
+        (false, None) => Verdict::Abstained,
+        (false, Some(p)) if matches_truth(clip, frame, p, truth, iou_at) => Verdict::Correct,
+        (false, Some(_)) => Verdict::Wrong,
+    };
+    let mut buckets = Vec::new();
+    if !truth.is_empty() && verdict == Verdict::Wrong {
+        buckets.push(Bucket::WrongObject);
+    }
+    if margin.is_some_and(|m| m < LOW_MARGIN) && result.scores.len() >= 2 {
+        buckets.push(Bucket::LowMargin);
+    }
+    let factual_stops = result
+        .factual_p_go
+        .is_some_and(|p| !decision::says_go(p, threshold));
+    let none_frees = !result
+        .scores
+        .iter()
+        .any(|s| decision::says_go(s.p_go_removed, threshold));
+    if !truth.is_empty() && factual_stops && none_frees {
+        buckets.push(Bucket::NoObjectExplains);
+    }
+    if truth.is_empty() && predicted.is_some() {
+        buckets.push(Bucket::FalseAlarm);
+    }
+    if label.is_some_and(|l| disagrees(clip, l)) {
+        buckets.push(Bucket::DisagreesWithReview);
+    }
+    Judgement {
+        verdict,
+        margin,
+        buckets,
+        factual_p_go: result.factual_p_go,
+        predicted,
+    }
+}
+
+/// The window result to judge a clip by: the last window ending at or before its judged frame.
+fn judged_result<'r>(clip: &Clip, windows: &'r [WindowResult]) -> Option<&'r WindowResult> {
+    let frame = judged_frame(clip);
+    windows
+        .iter()
+        .filter(|w| w.window.end_frame <= frame)
+        .max_by_key(|w| w.window.end_frame)
+        .or_else(|| windows.iter().min_by_key(|w| w.window.end_frame))
+}
+
+/// The URL of a clip's frame image.
+pub fn frame_url(key: ClipKey, index: u32) -> String {
+    format!("/api/clips/{key}/frames/{index}")
+}
+
+/// Turns stored passes of one clip into per-window scores (factual, single removals, both
+/// decision rules). For an attention model the scores are the attention weights.
+pub fn window_scores(
+    passes: &HashMap<WindowRef, HashMap<RemovalSet, StoredResult>>,
+    attention: bool,
+    threshold: f32,
+) -> Vec<WindowScores> {
+    let mut windows: Vec<WindowScores> = passes
+        .iter()
+        .filter_map(|(window, by_removal)| {
+            let factual = by_removal.get(&RemovalSet::factual())?;
+            let mut scores: Vec<TrackScore> = if attention {
+                factual
+                    .attention
+                    .clone()
+                    .unwrap_or_default()
+                    .into_iter()
+                    .map(|(track, w)| TrackScore {
+                        track,
+                        p_go_removed: w,
+                    })
+                    .collect()
+            } else {
+                by_removal
+                    .iter()
+                    .filter_map(|(removed, r)| match removed.tracks() {
+                        [track] => Some(TrackScore {
+                            track: *track,
+                            p_go_removed: r.p_go,
+                        }),
+                        _ => None,
+                    })
+                    .collect()
+            };
+            scores.sort_by_key(|s| s.track);
+            let abstaining = if attention {
+                decision::attention_risk_object(Some(factual.p_go), &scores, threshold)
+            } else {
+                decision::abstaining_risk_object(Some(factual.p_go), &scores, threshold)
+            };
+            Some(WindowScores {
+                window: *window,
+                factual_p_go: factual.p_go,
+                risk_object: decision::paper_risk_object(&scores),
+                abstaining_risk_object: abstaining,
+                scores,
+            })
+        })
+        .collect();
+    windows.sort_by_key(|w| (w.window.end_frame, w.window.len));
+    windows
+}
+
+/// Provenance of a clip's stored passes: the factual rows' engine and the earliest time.
+fn provenance(
+    passes: &HashMap<WindowRef, HashMap<RemovalSet, StoredResult>>,
+    model: &ModelRef,
+    operator: Operator,
+) -> Option<Provenance> {
+    let factual: Vec<&StoredResult> = passes
+        .values()
+        .filter_map(|p| p.get(&RemovalSet::factual()))
+        .collect();
+    let first = factual.first()?;
+    let computed_at = factual
+        .iter()
+        .filter_map(|r| r.created_at.clone())
+        .min()
+        .unwrap_or_default();
+    Some(Provenance {
+        model: model.clone(),
+        operator,
+        engine_version: first.engine_version.clone(),
+        computed_at,
+    })
+}
+
+impl Service {
+    /// `GET /api/clips`.
+    pub async fn list_clips(&self, q: &ClipQuery) -> Result<ClipList> {
+        let split: Option<Split> = parse_with("split", &q.split, enum_parse, "train, val, test")?;
+        let scenario = parse_with("scenario", &q.scenario, Scenario::parse, "the scenario names")?;
+        let cause: Option<Cause> = parse_with(
+            "cause",
+            &q.cause,
+            enum_parse,
+            "object, traffic_light, stop_sign, none",
+        )?;
+        let verdict = parse_with("verdict", &q.verdict, Verdict::parse, "correct, wrong, abstained")?;
+        let bucket = parse_with(
+            "bucket",
+            &q.bucket,
+            Bucket::parse,
+            "wrong_object, low_margin, no_object_explains, false_alarm, disagrees_with_review",
+        )?;
+        let reviewed = parse_with(
+            "reviewed",
+            &q.reviewed,
+            |s| match s {
+                "true" => Some(true),
+                "false" => Some(false),
+                _ => None,
+            },
+            "true, false",
+        )?;
+        let iou_at = parse_f32("iou", &q.iou, (0.0, 1.0))?.unwrap_or(0.5);
+        let margin_below = parse_f32("margin_below", &q.margin_below, (0.0, 1.0))?;
+        let limit = parse_u64("limit", &q.limit, 1000)?.unwrap_or(100) as usize;
+        let offset = parse_u64("offset", &q.offset, u64::MAX >> 1)?.unwrap_or(0) as usize;
+        let operator = parse_operator("operator", q.operator.as_deref())?;
+        let sort = q.sort.as_deref().unwrap_or("clip");
+        let (descending, sort_key) = match sort.strip_prefix('-') {
+            Some(rest) => (true, rest),
+            None => (false, sort),
+        };
+        if !matches!(sort_key, "clip" | "margin" | "p_go" | "scenario") {
+            return Err(Error::bad(
+                "sort",
+                format!("{sort:?} is not one of clip, margin, p_go, scenario (prefix '-' to reverse)"),
+            ));
+        }
+        let dataset = q.dataset.as_deref().filter(|d| !d.is_empty());
+
+        let choice = self.choose_model(q.model.as_deref()).await.ok();
+        let operator = choice
+            .as_ref()
+            .map_or(operator.unwrap_or(Operator::ConvMask), |c| c.operator(operator));
+        let index = self.index(choice.as_ref(), operator, iou_at).await?;
+        if let Some(name) = dataset
+            && !index.rows.iter().any(|r| r.dataset == name)
+        {
+            let known = db::datasets::list(self.db().pool()).await?;
+            if !known.iter().any(|d| d.name == name) {
+                return Err(Error::bad("dataset", format!("no data set is called {name:?}")));
+            }
+        }
+
+        // Each facet counts the clips that pass every other filter, as a sidebar expects.
+        #[derive(Clone, Copy, PartialEq)]
+        enum Facet {
+            Scenario,
+            Split,
+            Cause,
+            Verdict,
+            Reviewed,
+            Bucket,
+            None,
+        }
+        let passes = |r: &ClipListItem, except: Facet| {
+            dataset.is_none_or(|d| r.dataset == d)
+                && (except == Facet::Split || split.is_none_or(|s| r.split == s))
+                && (except == Facet::Scenario || scenario.is_none_or(|s| r.scenario == s))
+                && (except == Facet::Cause || cause.is_none_or(|c| r.cause == c))
+                && (except == Facet::Verdict || verdict.is_none_or(|v| r.verdict == Some(v)))
+                && (except == Facet::Reviewed || reviewed.is_none_or(|v| r.reviewed == v))
+                && (except == Facet::Bucket || bucket.is_none_or(|b| r.buckets.contains(&b)))
+                && margin_below.is_none_or(|m| r.margin.is_some_and(|x| x < m))
+        };
+        let count = |except: Facet, value: &dyn Fn(&ClipListItem) -> Vec<String>| {
+            let mut counts: BTreeMap<String, u64> = BTreeMap::new();
+            for row in index.rows.iter().filter(|r| passes(r, except)) {
+                for v in value(row) {
+                    *counts.entry(v).or_default() += 1;
+                }
+            }
+            counts.into_iter().collect::<Vec<_>>()
+        };
+        let text = |v: &dyn erased::AsText| vec![v.text()];
+        let facets = Facets {
+            scenario: count(Facet::Scenario, &|r| text(&r.scenario)),
+            split: count(Facet::Split, &|r| text(&r.split)),
+            cause: count(Facet::Cause, &|r| text(&r.cause)),
+            verdict: count(Facet::Verdict, &|r| {
+                vec![r.verdict.map_or("no result", |v| v.as_str()).to_owned()]
+            }),
+            reviewed: count(Facet::Reviewed, &|r| vec![r.reviewed.to_string()]),
+            bucket: count(Facet::Bucket, &|r| {
+                r.buckets.iter().map(|b| b.as_str().to_owned()).collect()
+            }),
+        };
+        let mut items: Vec<&ClipListItem> =
+            index.rows.iter().filter(|r| passes(r, Facet::None)).collect();
+        let total = items.len() as u64;
+        let nan_last = |x: Option<f32>| x.unwrap_or(f32::INFINITY);
+        match sort_key {
+            "margin" => items.sort_by(|a, b| nan_last(a.margin).total_cmp(&nan_last(b.margin))),
+            "p_go" => items.sort_by(|a, b| {
+                nan_last(a.factual_p_go).total_cmp(&nan_last(b.factual_p_go))
+            }),
+            "scenario" => items.sort_by_key(|r| (r.scenario, r.dataset.clone(), r.clip.clone())),
+            _ => {}
+        }
+        if descending {
+            items.reverse();
+        }
+        Ok(ClipList {
+            items: items.into_iter().skip(offset).take(limit).cloned().collect(),
+            total,
+            facets,
+            model: choice.map(|c| c.model),
+            operator,
+        })
+    }
+
+    /// The list index for a model × operator, rebuilt when the store changed.
+    async fn index(
+        &self,
+        choice: Option<&ModelChoice>,
+        operator: Operator,
+        iou_at: f32,
+    ) -> Result<Arc<ClipIndex>> {
+        let fingerprint = self.fingerprint().await?;
+        let key = IndexKey {
+            sha256: choice.map(|c| c.model.sha256.clone()).unwrap_or_default(),
+            operator,
+            iou_bits: iou_at.to_bits(),
+        };
+        if let Some(index) = lock(&self.list_cache).get(&key)
+            && index.fingerprint == fingerprint
+        {
+            return Ok(index.clone());
+        }
+        let mut rows = Vec::new();
+        let labels: HashMap<(String, ClipId), ReviewLabel> =
+            db::reviews::all_labels(self.db().pool(), None)
+                .await?
+                .into_iter()
+                .map(|(d, c, l)| ((d, c), l))
+                .collect();
+        for dataset in self.all_datasets().await? {
+            let results = match choice {
+                Some(c) if c.attention => {
+                    db::results::attention_results(
+                        self.db().pool(),
+                        dataset.id,
+                        &c.model.sha256,
+                        None,
+                        self.threshold(),
+                    )
+                    .await?
+                }
+                Some(c) => {
+                    db::results::window_results(
+                        self.db().pool(),
+                        dataset.id,
+                        &c.model.sha256,
+                        operator,
+                        None,
+                        self.threshold(),
+                    )
+                    .await?
+                }
+                None => Vec::new(),
+            };
+            let mut by_clip: HashMap<&ClipId, Vec<WindowResult>> = HashMap::new();
+            for r in &results {
+                by_clip.entry(&r.clip).or_default().push(r.clone());
+            }
+            for loaded in &dataset.clips {
+                let clip = &loaded.clip;
+                let label = labels.get(&(dataset.name.clone(), clip.id.clone()));
+                let truth = effective_risk(clip, label);
+                let judged = by_clip
+                    .get(&clip.id)
+                    .and_then(|w| judged_result(clip, w))
+                    .map(|r| judge(clip, r, &truth, label, iou_at, self.threshold()));
+                rows.push(ClipListItem {
+                    id: loaded.key,
+                    dataset: dataset.name.clone(),
+                    clip: clip.id.clone(),
+                    scenario: clip.scenario,
+                    split: loaded.split,
+                    cause: clip.cause,
+                    verdict: judged.as_ref().map(|j| j.verdict),
+                    margin: judged.as_ref().and_then(|j| j.margin),
+                    factual_p_go: judged.as_ref().and_then(|j| j.factual_p_go),
+                    predicted: judged.as_ref().and_then(|j| j.predicted),
+                    risk_objects: truth,
+                    reviewed: label.is_some(),
+                    buckets: judged.map(|j| j.buckets).unwrap_or_else(|| {
+                        label
+                            .filter(|l| disagrees(clip, l))
+                            .map(|_| vec![Bucket::DisagreesWithReview])
+                            .unwrap_or_default()
+                    }),
+                    thumbnail: frame_url(loaded.key, judged_frame(clip)),
+                });
+            }
+        }
+        let index = Arc::new(ClipIndex { fingerprint, rows });
+        lock(&self.list_cache).insert(key, index.clone());
+        Ok(index)
+    }
+
+    /// `GET /api/clips/{id}`: the clip with its ground truth, label and the selected model ×
+    /// operator's results (scored now when there are none and the model is served).
+    pub async fn clip_detail(
+        &self,
+        key: ClipKey,
+        model: Option<&str>,
+        operator: Option<Operator>,
+    ) -> Result<ClipDetail> {
+        let (dataset, index) = self.clip(key).await?;
+        let loaded: &LoadedClip = &dataset.clips[index];
+        let clip = &loaded.clip;
+        let label = db::reviews::get_label(self.db().pool(), &dataset.name, &clip.id).await?;
+        let choice = match self.choose_model(model).await {
+            Ok(c) => Some(c),
+            Err(Error::Unavailable(_)) if model.is_none() => None,
+            Err(e) => return Err(e),
+        };
+        let mut results = None;
+        let mut window_len = 3;
+        if let Some(choice) = &choice {
+            let operator = choice.operator(operator);
+            let mut passes = super::scoring::stored_by_window(
+                self.db(),
+                key,
+                &choice.model.sha256,
+                operator,
+            )
+            .await?;
+            if passes.is_empty()
+                && let Some(served) = &choice.served
+            {
+                match self.score_clip(loaded, served, operator).await {
+                    Ok(_) | Err(Error::Busy) => {}
+                    Err(e) => return Err(e),
+                }
+                passes = super::scoring::stored_by_window(
+                    self.db(),
+                    key,
+                    &choice.model.sha256,
+                    operator,
+                )
+                .await?;
+            }
+            if let Some(served) = &choice.served {
+                window_len = served.handle.model().window_frames as u32;
+            }
+            if let Some(provenance) = provenance(&passes, &choice.model, operator) {
+                let windows = window_scores(&passes, choice.attention, self.threshold());
+                if let Some(w) = windows.first() {
+                    window_len = w.window.len;
+                }
+                results = Some(ClipResults {
+                    provenance,
+                    stale: choice.stale,
+                    attention: choice.attention,
+                    threshold: self.threshold(),
+                    windows,
+                });
+            }
+        }
+        let registered = db::runs::list_models(self.db().pool()).await?;
+        let available = db::results::clip_methods(self.db().pool(), key)
+            .await?
+            .into_iter()
+            .map(|(sha, op)| {
+                let name = registered
+                    .iter()
+                    .find(|m| m.sha256 == sha)
+                    .map_or_else(|| sha.get(..12).unwrap_or(&sha).to_owned(), |m| m.name.clone());
+                (ModelRef { name, sha256: sha }, op)
+            })
+            .collect();
+        Ok(ClipDetail {
+            id: key,
+            dataset: dataset.name.clone(),
+            clip: clip.id.clone(),
+            scenario: clip.scenario,
+            split: loaded.split,
+            fps: loaded.fps,
+            image_width: loaded.image_size.width,
+            image_height: loaded.image_size.height,
+            frames: clip
+                .frames
+                .iter()
+                .map(|f| FrameInfo {
+                    index: f.index,
+                    timestamp_s: f.timestamp_s,
+                    url: frame_url(key, f.index),
+                    behaviour: f.behaviour,
+                    ego_speed_mps: f.ego.speed_mps,
+                })
+                .collect(),
+            tracks: clip
+                .tracks
+                .iter()
+                .map(|t| TrackInfo {
+                    id: t.id,
+                    category: t.category,
+                    boxes: t.boxes.clone(),
+                })
+                .collect(),
+            labelled_window: clip.labelled_window,
+            ground_truth: GroundTruth {
+                risk_objects: clip.risk_objects.clone(),
+                cause: clip.cause,
+                counterfactuals: clip.counterfactuals.clone(),
+            },
+            label,
+            results,
+            available,
+            window_len,
+        })
+    }
+}
+
+/// Enum values as the API spells them, for facet keys.
+mod erased {
+    pub trait AsText {
+        fn text(&self) -> String;
+    }
+    impl<T: serde::Serialize> AsText for T {
+        fn text(&self) -> String {
+            match serde_json::to_value(self) {
+                Ok(serde_json::Value::String(s)) => s,
+                Ok(other) => other.to_string(),
+                Err(_) => String::new(),
+            }
+        }
+    }
+}

@@ -1,0 +1,80 @@
+//! The evaluation table for the browser: the same [`crate::evaluation`] the command line
+//! prints, with reviewers' labels overriding the data set's ground truth where they exist, and
+//! the review progress beside it. Cached against the store's fingerprint: it is recomputed only
+//! when a result or a label changed.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use causeway_core::Split;
+use causeway_core::api::MetricsResponse;
+
+use super::{Error, Result, Service, lock};
+use crate::db;
+use crate::evaluation::{self, Options};
+
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct MetricsKey {
+    dataset: Option<String>,
+    split: Split,
+    fingerprint: (i64, i64),
+}
+
+impl Service {
+    /// `GET /api/metrics`.
+    pub async fn metrics(
+        &self,
+        dataset: Option<&str>,
+        split: Split,
+    ) -> Result<Arc<MetricsResponse>> {
+        let key = MetricsKey {
+            dataset: dataset.map(str::to_owned),
+            split,
+            fingerprint: self.fingerprint().await?,
+        };
+        if let Some(cached) = lock(&self.metrics_cache).get(&key) {
+            return Ok(cached.clone());
+        }
+        let resolved = db::datasets::resolve(self.db().pool(), dataset)
+            .await
+            .map_err(|e| Error::bad("dataset", format!("{e:#}")))?;
+        let clips = self.dataset_clips(resolved.id).await?;
+        let labels = db::reviews::all_labels(self.db().pool(), Some(&resolved.name)).await?;
+        let in_split: HashMap<_, _> = clips
+            .clips
+            .iter()
+            .filter(|c| c.split == split)
+            .map(|c| (c.clip.id.clone(), &c.clip))
+            .collect();
+        let mut overrides = HashMap::new();
+        let mut disagreeing = 0;
+        for (_, clip_id, label) in &labels {
+            if let Some(clip) = in_split.get(clip_id) {
+                if super::clips::disagrees(clip, label) {
+                    disagreeing += 1;
+                }
+                overrides.insert(clip_id.clone(), label.state.clone());
+            }
+        }
+        let options = Options {
+            dataset: Some(resolved.name.clone()),
+            split,
+            threshold: self.threshold(),
+            ..Options::default()
+        };
+        let table = evaluation::evaluate_with(self.db(), &options, &overrides)
+            .await
+            .map_err(|e| Error::bad("split", format!("{e:#}")))?;
+        let response = Arc::new(MetricsResponse {
+            table,
+            overridden_clips: overrides.len() as u64,
+            reviewed_clips: overrides.len() as u64,
+            disagreeing_clips: disagreeing,
+            total_clips: in_split.len() as u64,
+        });
+        let mut cache = lock(&self.metrics_cache);
+        cache.retain(|k, _| k.fingerprint == key.fingerprint);
+        cache.insert(key, response.clone());
+        Ok(response)
+    }
+}
