@@ -3,8 +3,9 @@
 //! simulate (once: the default benchmark is deterministic, so an existing complete copy is
 //! reused) → import (a no-op when already imported) → infer on the test split with the shipped
 //! reference model and its attention variant (cached results are never recomputed) →
-//! evaluate, printing the table and writing it as markdown. Each step is the very subcommand a
-//! user would run by hand, called with the arguments spelled out here.
+//! evaluate, printing the table and writing it as markdown → serve the explorer (unless
+//! `--no-serve`). Each step is the very subcommand a user would run by hand, called with the
+//! arguments spelled out here.
 
 use std::path::PathBuf;
 
@@ -33,6 +34,16 @@ pub struct Args {
     /// Where the markdown table is written [default: $CAUSEWAY_HOME/results.md].
     #[arg(long)]
     pub markdown: Option<PathBuf>,
+    /// Also write a preview contact sheet per clip when simulating (the explorer shows the
+    /// clips, so they are off by default).
+    #[arg(long)]
+    pub preview: bool,
+    /// Print the table and stop, without serving the explorer (for scripts and CI).
+    #[arg(long)]
+    pub no_serve: bool,
+    /// Where the explorer listens.
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    pub bind: std::net::SocketAddr,
 }
 
 /// The benchmark the reference model was trained on (`models/README.md`).
@@ -68,7 +79,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             clips: args.clips,
             seed: args.seed,
             config: None,
-            preview: true,
+            preview: args.preview,
             detections: false,
             print_config: false,
             bench: false,
@@ -113,7 +124,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .markdown
         .unwrap_or_else(|| paths::causeway_home().join("results.md"));
     super::evaluate::run(super::evaluate::Args {
-        db,
+        db: db.clone(),
         dataset: None,
         model: None,
         operators: Vec::new(),
@@ -124,5 +135,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         markdown: Some(markdown.clone()),
     })?;
     eprintln!("demo: table written to {}", markdown.display());
-    Ok(())
+    if args.no_serve {
+        return Ok(());
+    }
+    super::serve::run(super::serve::Args {
+        db,
+        bind: args.bind,
+        static_dir: None,
+        models,
+        queue: 8,
+        threshold: causeway_core::metrics::DEFAULT_THRESHOLD,
+    })
 }

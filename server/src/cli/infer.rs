@@ -15,8 +15,9 @@ use anyhow::{Context as _, bail};
 use causeway_core::{ClipId, Operator, Split};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::db::{self, Db, results, runs};
+use crate::db::{self, Db, runs};
 use crate::engine::{ENGINE_VERSION, Engine, EngineOptions, PreparedClip, Runtime};
+use crate::service::scoring;
 use crate::paths;
 
 #[derive(Debug, clap::Args)]
@@ -186,26 +187,11 @@ pub fn infer(args: &Args) -> anyhow::Result<Summary> {
 
         let planned = engine.planned_removals(&loaded.clip);
         summary.windows += planned.len() as u64;
-        let mut missing = 0u64;
-        let mut present = 0u64;
-        for (window, removals) in &planned {
-            let cached = rt.block_on(results::cached_for_window(
-                db.pool(),
-                loaded.key,
-                *window,
-                &sha,
-                operator,
-            ))?;
-            for removal in removals {
-                if cached.contains_key(removal) {
-                    present += 1;
-                } else {
-                    missing += 1;
-                }
-            }
-        }
-        summary.passes_cached += present;
-        if missing == 0 {
+        let status = rt.block_on(scoring::missing_passes(
+            &db, loaded.key, &sha, operator, &planned,
+        ))?;
+        summary.passes_cached += status.present;
+        if status.missing == 0 {
             summary.clips_skipped += 1;
             bar.inc(1);
             continue;
@@ -217,51 +203,15 @@ pub fn infer(args: &Args) -> anyhow::Result<Summary> {
             loaded.image_size,
             &card,
         )?;
-        let passes = engine.timeline_passes(&prepared, operator)?;
-        let computed = rt.block_on(async {
-            let mut tx = db
-                .pool()
-                .begin()
-                .await
-                .context("cannot start a transaction")?;
-            let mut inserted = 0u64;
-            for window in &passes {
-                let per_pass_ms =
-                    window.elapsed.as_secs_f64() * 1000.0 / window.removals.len().max(1) as f64;
-                for ((removal, logits), p_go) in window
-                    .removals
-                    .iter()
-                    .zip(&window.logits)
-                    .zip(window.p_go())
-                {
-                    let key = results::ResultKey {
-                        clip: loaded.key,
-                        window: window.window,
-                        model_sha256: sha.clone(),
-                        operator,
-                        removed: removal.clone(),
-                    };
-                    let stored = results::StoredResult {
-                        p_go,
-                        logits: *logits,
-                        attention: if removal.is_factual() {
-                            window.attention.clone()
-                        } else {
-                            None
-                        },
-                        engine_version: ENGINE_VERSION.to_owned(),
-                        elapsed_ms: per_pass_ms,
-                        run_id: Some(run_id),
-                        created_at: None,
-                    };
-                    if results::put(&mut *tx, &key, &stored).await? {
-                        inserted += 1;
-                    }
-                }
-            }
-            tx.commit().await.context("cannot commit results")?;
-            anyhow::Ok(inserted)
-        })?;
+        let windows = engine.timeline_passes(&prepared, operator)?;
+        let computed = rt.block_on(scoring::store_passes(
+            &db,
+            loaded.key,
+            &sha,
+            operator,
+            &scoring::passes_of(&windows),
+            Some(run_id),
+        ))?;
         summary.passes_computed += computed;
         bar.inc(1);
     }
