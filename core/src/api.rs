@@ -606,7 +606,16 @@ mod tests {
     #[test]
     fn a_clip_key_is_a_positive_integer_and_nothing_else() {
         assert_eq!(ClipKey::parse("42"), Some(ClipKey(42)));
-        for bad in ["", "0", "-1", "1.5", "..", "1e3", "99999999999999999999", " 1"] {
+        for bad in [
+            "",
+            "0",
+            "-1",
+            "1.5",
+            "..",
+            "1e3",
+            "99999999999999999999",
+            " 1",
+        ] {
             assert_eq!(ClipKey::parse(bad), None, "{bad:?}");
         }
     }

@@ -86,9 +86,7 @@ pub fn iou(a: [f32; 4], b: [f32; 4]) -> f32 {
 }
 
 // The decision rule lives in one place ([`crate::decision`]); these names stay for callers.
-pub use crate::decision::{
-    abstaining_risk_object as select_risk_object, top_scored,
-};
+pub use crate::decision::{abstaining_risk_object as select_risk_object, top_scored};
 
 /// Every complete window of `len` frames of a clip, in order.
 pub fn windows(clip: &Clip, len: u32) -> impl Iterator<Item = WindowRef> + '_ {

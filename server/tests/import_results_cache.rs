@@ -4,8 +4,8 @@
 mod import_fixtures;
 
 use causeway::db::results::{self, ResultKey, StoredResult};
-use causeway::db::{self, ClipKey, Db, reviews};
 use causeway::db::reviews::Saved;
+use causeway::db::{self, ClipKey, Db, reviews};
 use causeway_core::api::{LabelCause, LabelState};
 use causeway_core::{Operator, RemovalSet, Split, TrackId, WindowRef};
 use import_fixtures::*;
@@ -172,10 +172,16 @@ async fn window_results_gather_the_factual_run_and_every_single_removal() {
     );
     assert_eq!(w.predicted, Some(TrackId(1)));
 
-    let none =
-        results::window_results(db.pool(), dataset, &"f".repeat(64), Operator::RgbMask, None, 0.5)
-            .await
-            .expect("query");
+    let none = results::window_results(
+        db.pool(),
+        dataset,
+        &"f".repeat(64),
+        Operator::RgbMask,
+        None,
+        0.5,
+    )
+    .await
+    .expect("query");
     assert!(none.is_empty());
     let train = results::window_results(
         db.pool(),
@@ -290,7 +296,10 @@ async fn a_review_label_is_kept_apart_from_ground_truth_with_every_change_audite
             .await
             .expect("same again"),
     );
-    assert_eq!(again.version, 1, "saving the same state makes no new version");
+    assert_eq!(
+        again.version, 1,
+        "saving the same state makes no new version"
+    );
     let stale = reviews::save_label(db.pool(), "bench", &id, &state(3, "stale"), 0, "cy")
         .await
         .expect("stale save answers");

@@ -36,7 +36,9 @@ pub const LOCKOUT_MINUTES: u32 = 15;
 #[derive(Debug, Clone)]
 pub enum AuthMode {
     /// The single local user; the CSRF token of this server run.
-    Local { csrf_token: String },
+    Local {
+        csrf_token: String,
+    },
     Accounts,
 }
 
@@ -58,7 +60,9 @@ impl Caller {
     pub fn require(&self, role: Role) -> ApiResult<&str> {
         match self {
             Caller::Anonymous => Err(ApiError::Unauthorized),
-            Caller::User { name, role: has, .. } if *has >= role => Ok(name),
+            Caller::User {
+                name, role: has, ..
+            } if *has >= role => Ok(name),
             Caller::User { role: has, .. } => Err(ApiError::Forbidden(format!(
                 "a {has} may not do this; it needs the {role} role"
             ))),
@@ -81,7 +85,9 @@ fn cookie(headers: &HeaderMap, name: &str) -> Option<String> {
 fn is_public(method: &Method, path: &str) -> bool {
     matches!(
         (method, path),
-        (&Method::GET, "/api/session") | (&Method::POST, "/api/login") | (&Method::GET, "/api/openapi.json")
+        (&Method::GET, "/api/session")
+            | (&Method::POST, "/api/login")
+            | (&Method::GET, "/api/openapi.json")
     ) || !path.starts_with("/api/")
 }
 

@@ -69,9 +69,8 @@ impl IntoResponse for ApiError {
                 None,
             ),
             ApiError::Service(e @ S::Conflict { .. }) => {
-                let message = format!(
-                    "{e}; reload it, then keep theirs or save yours again on top of it"
-                );
+                let message =
+                    format!("{e}; reload it, then keep theirs or save yours again on top of it");
                 let S::Conflict { current } = e else {
                     unreachable!("matched above")
                 };
@@ -88,9 +87,12 @@ impl IntoResponse for ApiError {
                     .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
                 r
             }
-            ApiError::Service(S::Unavailable(m)) => {
-                body(StatusCode::UNPROCESSABLE_ENTITY, "model_not_served", m, None)
-            }
+            ApiError::Service(S::Unavailable(m)) => body(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "model_not_served",
+                m,
+                None,
+            ),
             ApiError::Service(S::Internal(cause)) => {
                 tracing::error!(error = %format!("{cause:#}"), "internal error");
                 body(
@@ -110,7 +112,8 @@ impl IntoResponse for ApiError {
             ApiError::Csrf => body(
                 StatusCode::FORBIDDEN,
                 "csrf",
-                "missing or wrong X-CSRF-Token header: send the csrf_token from GET /api/session".into(),
+                "missing or wrong X-CSRF-Token header: send the csrf_token from GET /api/session"
+                    .into(),
                 None,
             ),
             ApiError::RateLimited(seconds) => {
@@ -131,7 +134,9 @@ impl IntoResponse for ApiError {
                 "wrong user name or password".into(),
                 None,
             ),
-            ApiError::PayloadTooLarge(m) => body(StatusCode::PAYLOAD_TOO_LARGE, "payload_too_large", m, None),
+            ApiError::PayloadTooLarge(m) => {
+                body(StatusCode::PAYLOAD_TOO_LARGE, "payload_too_large", m, None)
+            }
             ApiError::UnsupportedMediaType => body(
                 StatusCode::UNSUPPORTED_MEDIA_TYPE,
                 "unsupported_media_type",

@@ -50,8 +50,9 @@ where
             let field = if path == "." { "body".to_owned() } else { path };
             ApiError::bad(field, e.into_inner().to_string())
         })?;
-        de.end()
-            .map_err(|e| ApiError::bad("body", format!("trailing data after the JSON value: {e}")))?;
+        de.end().map_err(|e| {
+            ApiError::bad("body", format!("trailing data after the JSON value: {e}"))
+        })?;
         Ok(ApiJson(value))
     }
 }

@@ -19,7 +19,7 @@ use axum::routing::{get, post, put};
 use tower_http::compression::CompressionLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::timeout::TimeoutLayer;
-use tower_http::trace::TraceLayer;
+use tower_http::trace::{DefaultOnFailure, TraceLayer};
 use utoipa::OpenApi;
 
 use crate::service::Service;
@@ -46,13 +46,24 @@ pub struct AppState {
         description = "Who made the driver stop? Clips, intervention results, live what-if removals and reviewers' labels. Every state-changing request needs the X-CSRF-Token header from GET /api/session."
     ),
     paths(
-        auth::session, auth::login, auth::logout,
-        routes::datasets, routes::models,
-        routes::list_clips, routes::clip, routes::frame,
-        routes::intervene, routes::timeline,
-        routes::put_label, routes::label_history, routes::undo_label,
-        routes::metrics, routes::export,
-        routes::list_users, routes::add_user, routes::remove_user,
+        auth::session,
+        auth::login,
+        auth::logout,
+        routes::datasets,
+        routes::models,
+        routes::list_clips,
+        routes::clip,
+        routes::frame,
+        routes::intervene,
+        routes::timeline,
+        routes::put_label,
+        routes::label_history,
+        routes::undo_label,
+        routes::metrics,
+        routes::export,
+        routes::list_users,
+        routes::add_user,
+        routes::remove_user,
     )
 )]
 pub struct ApiDoc;
@@ -76,7 +87,11 @@ async fn frontend(
     uri: axum::http::Uri,
 ) -> Response {
     let path = uri.path();
-    let Some(dir) = state.static_dir.as_ref().filter(|d| d.join("index.html").is_file()) else {
+    let Some(dir) = state
+        .static_dir
+        .as_ref()
+        .filter(|d| d.join("index.html").is_file())
+    else {
         return if is_app_path(path) {
             Html(files::NO_FRONTEND).into_response()
         } else {
@@ -91,7 +106,9 @@ async fn frontend(
         (!name.is_empty()
             && !name.contains('/')
             && !name.starts_with('.')
-            && name.bytes().all(|b| b.is_ascii_alphanumeric() || b"._-".contains(&b)))
+            && name
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b"._-".contains(&b)))
         .then(|| dir.join(name))
     };
     let Some(file) = file.filter(|f| f.is_file()) else {
@@ -116,7 +133,10 @@ async fn frontend(
             };
             (
                 StatusCode::OK,
-                [(header::CONTENT_TYPE, content_type), (header::CACHE_CONTROL, cache)],
+                [
+                    (header::CONTENT_TYPE, content_type),
+                    (header::CACHE_CONTROL, cache),
+                ],
                 bytes,
             )
                 .into_response()
@@ -166,7 +186,11 @@ pub fn router(state: Arc<AppState>) -> Router {
             Duration::from_secs(60),
         ))
         .layer(
-            TraceLayer::new_for_http().make_span_with(|request: &Request<_>| {
+            TraceLayer::new_for_http()
+                // Internal errors are logged with their cause where they happen; a 503 Busy is
+                // the queue doing its job. Neither needs a second, louder line.
+                .on_failure(DefaultOnFailure::new().level(tracing::Level::DEBUG))
+                .make_span_with(|request: &Request<_>| {
                 let id = request
                     .headers()
                     .get("x-request-id")

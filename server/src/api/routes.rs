@@ -102,7 +102,10 @@ pub async fn models(
                 let input = c.get("input");
                 let w = input.and_then(|i| i.get("width")).and_then(|v| v.as_u64());
                 let h = input.and_then(|i| i.get("height")).and_then(|v| v.as_u64());
-                let t = c.get("window").and_then(|w| w.get("frames")).and_then(|v| v.as_u64());
+                let t = c
+                    .get("window")
+                    .and_then(|w| w.get("frames"))
+                    .and_then(|v| v.as_u64());
                 let mut parts = Vec::new();
                 if let (Some(w), Some(h)) = (w, h) {
                     parts.push(format!("{w}×{h} input"));
@@ -110,7 +113,11 @@ pub async fn models(
                 if let Some(t) = t {
                     parts.push(format!("{t}-frame windows"));
                 }
-                if let Some(d) = c.get("training").and_then(|t| t.get("data")).and_then(|d| d.as_str()) {
+                if let Some(d) = c
+                    .get("training_data")
+                    .and_then(|t| t.get("name"))
+                    .and_then(|d| d.as_str())
+                {
                     parts.push(format!("trained on {d}"));
                 }
                 parts.join(", ")
@@ -192,7 +199,11 @@ pub async fn frame(
     let (dataset, at) = state.service.clip(key).await?;
     let loaded = &dataset.clips[at];
     let not_found = || ApiError::NotFound(format!("clip {id} has no frame {index}"));
-    let frame = loaded.clip.frames.get(index as usize).ok_or_else(not_found)?;
+    let frame = loaded
+        .clip
+        .frames
+        .get(index as usize)
+        .ok_or_else(not_found)?;
     let path = super::files::resolve_under(&loaded.root, &loaded.clip.id, &frame.image)
         .ok_or_else(not_found)?;
     let meta = tokio::fs::metadata(&path).await.map_err(|_| not_found())?;
@@ -303,7 +314,10 @@ pub async fn undo_label(
     let reviewer = caller.require(Role::Reviewer)?.to_owned();
     let key = clip_key(&id)?;
     Ok(Json(
-        state.service.undo_label(key, body.version, &reviewer).await?,
+        state
+            .service
+            .undo_label(key, body.version, &reviewer)
+            .await?,
     ))
 }
 
@@ -354,7 +368,10 @@ pub async fn export(
     caller.require(Role::Viewer)?;
     let format_text = q.format.as_deref().unwrap_or("json");
     let format = ExportFormat::parse(format_text).ok_or_else(|| {
-        ApiError::bad("format", format!("{format_text:?} is not one of json, csv, riskbench"))
+        ApiError::bad(
+            "format",
+            format!("{format_text:?} is not one of json, csv, riskbench"),
+        )
     })?;
     let reviewed_only = match q.reviewed_only.as_deref() {
         None | Some("false") => false,
@@ -396,7 +413,9 @@ pub async fn list_users(
     Extension(caller): Extension<Caller>,
 ) -> ApiResult<Json<Vec<UserInfo>>> {
     caller.require(Role::Admin)?;
-    Ok(Json(db::users::list_users(state.service.db().pool()).await?))
+    Ok(Json(
+        db::users::list_users(state.service.db().pool()).await?,
+    ))
 }
 
 #[utoipa::path(post, path = "/api/users", tag = "users", request_body = NewUser,
@@ -407,9 +426,14 @@ pub async fn add_user(
     ApiJson(body): ApiJson<NewUser>,
 ) -> ApiResult<StatusCode> {
     caller.require(Role::Admin)?;
-    db::users::add_user(state.service.db().pool(), &body.name, body.role, &body.password)
-        .await
-        .map_err(|e| ApiError::bad("name", format!("{e:#}")))?;
+    db::users::add_user(
+        state.service.db().pool(),
+        &body.name,
+        body.role,
+        &body.password,
+    )
+    .await
+    .map_err(|e| ApiError::bad("name", format!("{e:#}")))?;
     Ok(StatusCode::CREATED)
 }
 

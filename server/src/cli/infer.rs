@@ -17,8 +17,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::db::{self, Db, runs};
 use crate::engine::{ENGINE_VERSION, Engine, EngineOptions, PreparedClip, Runtime};
-use crate::service::scoring;
 use crate::paths;
+use crate::service::scoring;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -173,16 +173,7 @@ pub fn infer(args: &Args) -> anyhow::Result<Summary> {
         let loaded = rt
             .block_on(db::clips::load_clip(db.pool(), summary_row.key))?
             .with_context(|| format!("clip {} vanished from the database", summary_row.id))?;
-        if let Some(fps) = card.window.fps
-            && (fps - loaded.fps).abs() > 1e-6
-        {
-            bail!(
-                "clip {}: the data set has {} fps, but {} was trained on windows at {fps} fps",
-                loaded.clip.id,
-                loaded.fps,
-                card.name
-            );
-        }
+        scoring::check_fps(&card, &loaded)?;
         summary.clips += 1;
 
         let planned = engine.planned_removals(&loaded.clip);

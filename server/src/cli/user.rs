@@ -66,7 +66,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Action::List => {
                 let users = db::users::list_users(db.pool()).await?;
                 if users.is_empty() {
-                    println!("no accounts (a loopback `causeway serve` runs in single-user local mode)");
+                    println!(
+                        "no accounts (a loopback `causeway serve` runs in single-user local mode)"
+                    );
                 }
                 for u in users {
                     println!("{}\t{}\t{}", u.name, u.role, u.created_at);

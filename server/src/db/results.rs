@@ -404,11 +404,7 @@ pub async fn window_results(
         .map(|((clip, window), mut rows)| {
             rows.singles.sort_by_key(|s| s.track);
             WindowResult {
-                predicted: decision::abstaining_risk_object(
-                    rows.factual,
-                    &rows.singles,
-                    threshold,
-                ),
+                predicted: decision::abstaining_risk_object(rows.factual, &rows.singles, threshold),
                 clip,
                 window,
                 factual_p_go: rows.factual,

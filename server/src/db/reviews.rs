@@ -127,7 +127,15 @@ pub async fn save_label<'a>(
         !reviewer.trim().is_empty(),
         "a review label needs a reviewer name"
     );
-    transact(acq, dataset, clip, Change::Set(state), base_version, reviewer).await
+    transact(
+        acq,
+        dataset,
+        clip,
+        Change::Set(state),
+        base_version,
+        reviewer,
+    )
+    .await
 }
 
 /// Restores the state before `version` (which must be the current version) as a new version.
@@ -156,7 +164,8 @@ async fn transact<'a>(
     let mut tx = sqlx::Connection::begin_with(&mut *conn, "BEGIN IMMEDIATE")
         .await
         .context("cannot start a transaction")?;
-    let (saved, wrote) = write_change(&mut tx, dataset, clip, change, base_version, reviewer).await?;
+    let (saved, wrote) =
+        write_change(&mut tx, dataset, clip, change, base_version, reviewer).await?;
     if wrote {
         tx.commit()
             .await
@@ -202,7 +211,10 @@ async fn write_change(
             .fetch_optional(&mut *conn)
             .await?;
             match before.flatten() {
-                Some(json) => (parse_json::<LabelState>(&json, "review_audit.old_state")?, "undo"),
+                Some(json) => (
+                    parse_json::<LabelState>(&json, "review_audit.old_state")?,
+                    "undo",
+                ),
                 None => return Ok((Saved::NothingToUndo(label), false)),
             }
         }

@@ -102,7 +102,9 @@ pub async fn remove_user(
     Ok(done.rows_affected() == 1)
 }
 
-pub async fn list_users(exec: impl Executor<'_, Database = Sqlite>) -> anyhow::Result<Vec<UserInfo>> {
+pub async fn list_users(
+    exec: impl Executor<'_, Database = Sqlite>,
+) -> anyhow::Result<Vec<UserInfo>> {
     let rows: Vec<(String, String, String)> =
         sqlx::query_as("SELECT name, role, created_at FROM users ORDER BY name")
             .fetch_all(exec)
@@ -162,7 +164,8 @@ pub async fn verify(
     match row {
         Some((id, role, _)) if ok => Ok(Some((
             id,
-            Role::parse(&role).with_context(|| format!("database column users.role holds {role:?}"))?,
+            Role::parse(&role)
+                .with_context(|| format!("database column users.role holds {role:?}"))?,
         ))),
         _ => Ok(None),
     }
@@ -205,7 +208,8 @@ pub async fn session_user(
     row.map(|(user_id, name, role, csrf_token)| {
         Ok(SessionUser {
             user_id,
-            role: Role::parse(&role).with_context(|| format!("database column users.role holds {role:?}"))?,
+            role: Role::parse(&role)
+                .with_context(|| format!("database column users.role holds {role:?}"))?,
             name,
             csrf_token,
         })

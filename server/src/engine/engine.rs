@@ -13,7 +13,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use causeway_core::{
-    Clip, ClipId, decision, Operator, RemovalSet, TrackId, TrackScore, WindowRef, WindowResult,
+    Clip, ClipId, Operator, RemovalSet, TrackId, TrackScore, WindowRef, WindowResult, decision,
 };
 
 use super::error::{EngineError, Result};

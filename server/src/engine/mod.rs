@@ -29,7 +29,8 @@ pub mod worker;
 
 pub use card::ModelCard;
 pub use engine::{
-    Batching, ENGINE_VERSION, Engine, EngineOptions, EngineStats, WindowPasses, p_go_of, plan_removals,
+    Batching, ENGINE_VERSION, Engine, EngineOptions, EngineStats, WindowPasses, p_go_of,
+    plan_removals,
 };
 pub use error::EngineError;
 pub use model::{Model, SessionOptions};

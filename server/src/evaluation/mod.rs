@@ -16,10 +16,10 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
 use anyhow::Context as _;
-use causeway_core::metrics::{self, FlagRule};
 use causeway_core::api::{LabelCause, LabelState};
-use causeway_core::{Cause, Clip, ClipId, Operator, Scenario, Split, WindowRef, WindowResult};
+use causeway_core::metrics::{self, FlagRule};
 pub use causeway_core::table::{MethodKind, MethodRow, Table};
+use causeway_core::{Cause, Clip, ClipId, Operator, Scenario, Split, WindowRef, WindowResult};
 use sha2::{Digest, Sha256};
 
 use crate::db::{self, Db, results::StoredMethod};

@@ -144,7 +144,13 @@ pub fn disagrees(clip: &Clip, label: &ReviewLabel) -> bool {
 }
 
 /// Is `predicted` a ground-truth risk object at `frame`, by identity or box IoU above `iou_at`?
-fn matches_truth(clip: &Clip, frame: u32, predicted: TrackId, truth: &[TrackId], iou_at: f32) -> bool {
+fn matches_truth(
+    clip: &Clip,
+    frame: u32,
+    predicted: TrackId,
+    truth: &[TrackId],
+    iou_at: f32,
+) -> bool {
     if truth.contains(&predicted) {
         return true;
     }
@@ -320,14 +326,24 @@ impl Service {
     /// `GET /api/clips`.
     pub async fn list_clips(&self, q: &ClipQuery) -> Result<ClipList> {
         let split: Option<Split> = parse_with("split", &q.split, enum_parse, "train, val, test")?;
-        let scenario = parse_with("scenario", &q.scenario, Scenario::parse, "the scenario names")?;
+        let scenario = parse_with(
+            "scenario",
+            &q.scenario,
+            Scenario::parse,
+            "the scenario names",
+        )?;
         let cause: Option<Cause> = parse_with(
             "cause",
             &q.cause,
             enum_parse,
             "object, traffic_light, stop_sign, none",
         )?;
-        let verdict = parse_with("verdict", &q.verdict, Verdict::parse, "correct, wrong, abstained")?;
+        let verdict = parse_with(
+            "verdict",
+            &q.verdict,
+            Verdict::parse,
+            "correct, wrong, abstained",
+        )?;
         let bucket = parse_with(
             "bucket",
             &q.bucket,
@@ -357,7 +373,9 @@ impl Service {
         if !matches!(sort_key, "clip" | "margin" | "p_go" | "scenario") {
             return Err(Error::bad(
                 "sort",
-                format!("{sort:?} is not one of clip, margin, p_go, scenario (prefix '-' to reverse)"),
+                format!(
+                    "{sort:?} is not one of clip, margin, p_go, scenario (prefix '-' to reverse)"
+                ),
             ));
         }
         let dataset = q.dataset.as_deref().filter(|d| !d.is_empty());
@@ -365,14 +383,19 @@ impl Service {
         let choice = self.choose_model(q.model.as_deref()).await.ok();
         let operator = choice
             .as_ref()
-            .map_or(operator.unwrap_or(Operator::ConvMask), |c| c.operator(operator));
+            .map_or(operator.unwrap_or(Operator::ConvMask), |c| {
+                c.operator(operator)
+            });
         let index = self.index(choice.as_ref(), operator, iou_at).await?;
         if let Some(name) = dataset
             && !index.rows.iter().any(|r| r.dataset == name)
         {
             let known = db::datasets::list(self.db().pool()).await?;
             if !known.iter().any(|d| d.name == name) {
-                return Err(Error::bad("dataset", format!("no data set is called {name:?}")));
+                return Err(Error::bad(
+                    "dataset",
+                    format!("no data set is called {name:?}"),
+                ));
             }
         }
 
@@ -419,15 +442,18 @@ impl Service {
                 r.buckets.iter().map(|b| b.as_str().to_owned()).collect()
             }),
         };
-        let mut items: Vec<&ClipListItem> =
-            index.rows.iter().filter(|r| passes(r, Facet::None)).collect();
+        let mut items: Vec<&ClipListItem> = index
+            .rows
+            .iter()
+            .filter(|r| passes(r, Facet::None))
+            .collect();
         let total = items.len() as u64;
         let nan_last = |x: Option<f32>| x.unwrap_or(f32::INFINITY);
         match sort_key {
             "margin" => items.sort_by(|a, b| nan_last(a.margin).total_cmp(&nan_last(b.margin))),
-            "p_go" => items.sort_by(|a, b| {
-                nan_last(a.factual_p_go).total_cmp(&nan_last(b.factual_p_go))
-            }),
+            "p_go" => {
+                items.sort_by(|a, b| nan_last(a.factual_p_go).total_cmp(&nan_last(b.factual_p_go)))
+            }
             "scenario" => items.sort_by_key(|r| (r.scenario, r.dataset.clone(), r.clip.clone())),
             _ => {}
         }
@@ -435,7 +461,12 @@ impl Service {
             items.reverse();
         }
         Ok(ClipList {
-            items: items.into_iter().skip(offset).take(limit).cloned().collect(),
+            items: items
+                .into_iter()
+                .skip(offset)
+                .take(limit)
+                .cloned()
+                .collect(),
             total,
             facets,
             model: choice.map(|c| c.model),
@@ -554,13 +585,9 @@ impl Service {
         let mut window_len = 3;
         if let Some(choice) = &choice {
             let operator = choice.operator(operator);
-            let mut passes = super::scoring::stored_by_window(
-                self.db(),
-                key,
-                &choice.model.sha256,
-                operator,
-            )
-            .await?;
+            let mut passes =
+                super::scoring::stored_by_window(self.db(), key, &choice.model.sha256, operator)
+                    .await?;
             if passes.is_empty()
                 && let Some(served) = &choice.served
             {
@@ -598,10 +625,10 @@ impl Service {
             .await?
             .into_iter()
             .map(|(sha, op)| {
-                let name = registered
-                    .iter()
-                    .find(|m| m.sha256 == sha)
-                    .map_or_else(|| sha.get(..12).unwrap_or(&sha).to_owned(), |m| m.name.clone());
+                let name = registered.iter().find(|m| m.sha256 == sha).map_or_else(
+                    || sha.get(..12).unwrap_or(&sha).to_owned(),
+                    |m| m.name.clone(),
+                );
                 (ModelRef { name, sha256: sha }, op)
             })
             .collect();

@@ -2,9 +2,7 @@
 //! its tracks; the cause and the risk objects must agree), saved with the version check, undone
 //! as a new version, and exported.
 
-use causeway_core::api::{
-    ExportRow, LabelCause, LabelChange, LabelSaved, LabelState, LabelUpdate,
-};
+use causeway_core::api::{ExportRow, LabelCause, LabelChange, LabelSaved, LabelState, LabelUpdate};
 
 use super::{Error, Result, Service};
 use crate::db::{self, ClipKey, reviews::Saved};
@@ -93,13 +91,23 @@ impl Service {
     }
 
     /// `POST /api/clips/{id}/label/undo`.
-    pub async fn undo_label(&self, key: ClipKey, version: u32, reviewer: &str) -> Result<LabelSaved> {
+    pub async fn undo_label(
+        &self,
+        key: ClipKey,
+        version: u32,
+        reviewer: &str,
+    ) -> Result<LabelSaved> {
         let (dataset, index) = self.clip(key).await?;
         let clip = &dataset.clips[index].clip;
-        match db::reviews::undo(self.db().pool(), &dataset.name, &clip.id, version, reviewer).await? {
+        match db::reviews::undo(self.db().pool(), &dataset.name, &clip.id, version, reviewer)
+            .await?
+        {
             Saved::NothingToUndo(_) => Err(Error::bad(
                 "version",
-                format!("version {version} is the first label of clip {}: there is nothing before it to restore", clip.id),
+                format!(
+                    "version {version} is the first label of clip {}: there is nothing before it to restore",
+                    clip.id
+                ),
             )),
             other => answer(other),
         }
@@ -115,15 +123,18 @@ impl Service {
     /// Every clip with its data set ground truth and label (only labelled ones with
     /// `reviewed_only`).
     pub async fn export_rows(&self, reviewed_only: bool) -> Result<Vec<ExportRow>> {
-        let labels: std::collections::HashMap<_, _> = db::reviews::all_labels(self.db().pool(), None)
-            .await?
-            .into_iter()
-            .map(|(d, c, l)| ((d, c), l))
-            .collect();
+        let labels: std::collections::HashMap<_, _> =
+            db::reviews::all_labels(self.db().pool(), None)
+                .await?
+                .into_iter()
+                .map(|(d, c, l)| ((d, c), l))
+                .collect();
         let mut rows = Vec::new();
         for dataset in self.all_datasets().await? {
             for loaded in &dataset.clips {
-                let label = labels.get(&(dataset.name.clone(), loaded.clip.id.clone())).cloned();
+                let label = labels
+                    .get(&(dataset.name.clone(), loaded.clip.id.clone()))
+                    .cloned();
                 if reviewed_only && label.is_none() {
                     continue;
                 }
@@ -140,10 +151,16 @@ impl Service {
     }
 
     /// The export as (content type, body).
-    pub async fn export(&self, format: ExportFormat, reviewed_only: bool) -> Result<(&'static str, String)> {
+    pub async fn export(
+        &self,
+        format: ExportFormat,
+        reviewed_only: bool,
+    ) -> Result<(&'static str, String)> {
         let rows = self.export_rows(reviewed_only).await?;
         let body = match format {
-            ExportFormat::Json => serde_json::to_string_pretty(&rows).map_err(anyhow::Error::from)?,
+            ExportFormat::Json => {
+                serde_json::to_string_pretty(&rows).map_err(anyhow::Error::from)?
+            }
             ExportFormat::RiskBench => {
                 // RiskBench keys ground truth by scenario id; ours is `<data set>/<clip id>`
                 // when several data sets are imported, else the clip id.
@@ -160,7 +177,10 @@ impl Service {
                             .label
                             .as_ref()
                             .map_or(&r.dataset_risk_objects, |l| &l.state.risk_objects);
-                        (id, serde_json::json!(tracks.iter().map(|t| t.0).collect::<Vec<_>>()))
+                        (
+                            id,
+                            serde_json::json!(tracks.iter().map(|t| t.0).collect::<Vec<_>>()),
+                        )
                     })
                     .collect();
                 serde_json::to_string_pretty(&map).map_err(anyhow::Error::from)?
@@ -170,7 +190,10 @@ impl Service {
                     "dataset,clip,scenario,dataset_risk_objects,risk_objects,cause,ambiguous,comment,version,reviewer,updated_at\n",
                 );
                 let ids = |v: &[causeway_core::TrackId]| {
-                    v.iter().map(|t| t.0.to_string()).collect::<Vec<_>>().join(" ")
+                    v.iter()
+                        .map(|t| t.0.to_string())
+                        .collect::<Vec<_>>()
+                        .join(" ")
                 };
                 for r in &rows {
                     let (risk, cause, ambiguous, comment, version, reviewer, at) = match &r.label {
@@ -198,7 +221,13 @@ impl Service {
                         reviewer,
                         at,
                     ];
-                    out.push_str(&fields.iter().map(|f| csv_field(f)).collect::<Vec<_>>().join(","));
+                    out.push_str(
+                        &fields
+                            .iter()
+                            .map(|f| csv_field(f))
+                            .collect::<Vec<_>>()
+                            .join(","),
+                    );
                     out.push('\n');
                 }
                 out

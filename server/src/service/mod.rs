@@ -87,6 +87,9 @@ impl DatasetClips {
     }
 }
 
+/// A decoded clip for one model: ((clip, model sha256), input).
+type PreparedEntry = ((ClipKey, String), Arc<PreparedClip>);
+
 /// How many decoded clips to keep (each ~12 frames of model input).
 const PREPARED_CACHE: usize = 48;
 
@@ -96,10 +99,11 @@ pub struct Service {
     served: Vec<Served>,
     threshold: f32,
     datasets: Mutex<HashMap<DatasetId, Arc<DatasetClips>>>,
-    /// (clip, model sha256) → decoded input, most recently used last.
-    prepared: Mutex<Vec<((ClipKey, String), Arc<PreparedClip>)>>,
+    /// Decoded inputs, most recently used last.
+    prepared: Mutex<Vec<PreparedEntry>>,
     pub(crate) list_cache: Mutex<HashMap<clips::IndexKey, Arc<clips::ClipIndex>>>,
-    pub(crate) metrics_cache: Mutex<HashMap<metrics::MetricsKey, Arc<causeway_core::api::MetricsResponse>>>,
+    pub(crate) metrics_cache:
+        Mutex<HashMap<metrics::MetricsKey, Arc<causeway_core::api::MetricsResponse>>>,
 }
 
 impl Service {
@@ -157,7 +161,9 @@ impl Service {
         let matches = |name: &str, sha: &str| match &lower {
             None => true,
             Some(sel) => {
-                name == sel.as_str() || selector == Some(name) || (sel.len() >= 6 && sha.starts_with(sel.as_str()))
+                name == sel.as_str()
+                    || selector == Some(name)
+                    || (sel.len() >= 6 && sha.starts_with(sel.as_str()))
             }
         };
         let stale_for = |name: &str, sha: &str| {
@@ -165,11 +171,7 @@ impl Service {
                 .iter()
                 .any(|s| s.name == name && s.sha256() != sha)
         };
-        if let Some(served) = self
-            .served
-            .iter()
-            .find(|s| matches(&s.name, s.sha256()))
-        {
+        if let Some(served) = self.served.iter().find(|s| matches(&s.name, s.sha256())) {
             return Ok(ModelChoice {
                 model: ModelRef {
                     name: served.name.clone(),
@@ -318,9 +320,7 @@ impl Service {
         self.datasets.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    fn lock_prepared(
-        &self,
-    ) -> std::sync::MutexGuard<'_, Vec<((ClipKey, String), Arc<PreparedClip>)>> {
+    fn lock_prepared(&self) -> std::sync::MutexGuard<'_, Vec<PreparedEntry>> {
         self.prepared.lock().unwrap_or_else(|p| p.into_inner())
     }
 

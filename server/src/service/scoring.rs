@@ -9,8 +9,25 @@ use std::collections::HashMap;
 use anyhow::Context as _;
 use causeway_core::{Operator, RemovalSet, WindowRef};
 
-use crate::db::{ClipKey, Db, results};
+use crate::db::{ClipKey, Db, clips::LoadedClip, results};
+use crate::engine::ModelCard;
 use crate::engine::{ENGINE_VERSION, WindowPasses};
+
+/// Refuses to run a model on clips of another frame rate than it was trained on: its windows
+/// would span another stretch of time, and its numbers would mean something else.
+pub fn check_fps(card: &ModelCard, clip: &LoadedClip) -> anyhow::Result<()> {
+    if let Some(fps) = card.window.fps
+        && (fps - clip.fps).abs() > 1e-6
+    {
+        anyhow::bail!(
+            "clip {}: the data set has {} fps, but {} was trained on windows at {fps} fps",
+            clip.clip.id,
+            clip.fps,
+            card.name
+        );
+    }
+    Ok(())
+}
 
 /// How much of a plan is already stored.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]

@@ -35,6 +35,8 @@ impl Service {
         served: &Served,
         operator: Operator,
     ) -> Result<u64> {
+        scoring::check_fps(&served.handle.model().card, loaded)
+            .map_err(|e| Error::bad("model", format!("{e:#}")))?;
         let plan = plan_removals(
             &loaded.clip,
             served.handle.model().window_frames,
@@ -56,8 +58,15 @@ impl Service {
             )));
         };
         let passes = scoring::passes_of(&windows);
-        Ok(scoring::store_passes(self.db(), loaded.key, served.sha256(), operator, &passes, None)
-            .await?)
+        Ok(scoring::store_passes(
+            self.db(),
+            loaded.key,
+            served.sha256(),
+            operator,
+            &passes,
+            None,
+        )
+        .await?)
     }
 
     /// `POST /api/clips/{id}/interventions`: P(go) with any set of tracks removed.
@@ -77,6 +86,8 @@ impl Service {
             ))
         })?;
         let operator = choice.operator(request.operator);
+        scoring::check_fps(&served.handle.model().card, loaded)
+            .map_err(|e| Error::bad("model", format!("{e:#}")))?;
         let t = served.handle.model().window_frames as u32;
         let frames = loaded.clip.frames.len() as u32;
         if request.window_end + 1 < t || request.window_end >= frames {
