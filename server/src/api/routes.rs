@@ -174,12 +174,11 @@ pub async fn clip(
 ) -> ApiResult<Json<ClipDetail>> {
     caller.require(Role::Viewer)?;
     let key = clip_key(&id)?;
-    Ok(Json(
-        state
-            .service
-            .clip_detail(key, q.model.as_deref(), q.operator()?)
-            .await?,
-    ))
+    let detail = state
+        .service
+        .clip_detail(key, q.model.as_deref(), q.operator()?)
+        .await?;
+    Ok(Json((*detail).clone()))
 }
 
 #[utoipa::path(get, path = "/api/clips/{id}/frames/{n}", tag = "clips",

@@ -43,6 +43,14 @@ pub struct ClipQuery {
     pub offset: Option<String>,
 }
 
+/// How many clip details to keep (they are rebuilt whenever the store changes anyway).
+const DETAIL_CACHE: usize = 512;
+
+/// A clip detail as asked for: (clip, model selector, operator).
+pub type DetailKey = (ClipKey, Option<String>, Option<Operator>);
+/// A built detail with the store fingerprint it was built at.
+pub type CachedDetail = ((i64, i64), Arc<ClipDetail>);
+
 /// What a cached list index depends on.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct IndexKey {
@@ -429,11 +437,10 @@ impl Service {
             }
             counts.into_iter().collect::<Vec<_>>()
         };
-        let text = |v: &dyn erased::AsText| vec![v.text()];
         let facets = Facets {
-            scenario: count(Facet::Scenario, &|r| text(&r.scenario)),
-            split: count(Facet::Split, &|r| text(&r.split)),
-            cause: count(Facet::Cause, &|r| text(&r.cause)),
+            scenario: count(Facet::Scenario, &|r| vec![api_text(&r.scenario)]),
+            split: count(Facet::Split, &|r| vec![api_text(&r.split)]),
+            cause: count(Facet::Cause, &|r| vec![api_text(&r.cause)]),
             verdict: count(Facet::Verdict, &|r| {
                 vec![r.verdict.map_or("no result", |v| v.as_str()).to_owned()]
             }),
@@ -571,6 +578,32 @@ impl Service {
         key: ClipKey,
         model: Option<&str>,
         operator: Option<Operator>,
+    ) -> Result<Arc<ClipDetail>> {
+        let cache_key = (key, model.map(str::to_owned), operator);
+        let before = self.fingerprint().await?;
+        if let Some((fingerprint, detail)) = lock(&self.detail_cache).get(&cache_key)
+            && *fingerprint == before
+        {
+            return Ok(detail.clone());
+        }
+        let detail = Arc::new(self.build_clip_detail(key, model, operator).await?);
+        // Cache only what nothing changed under: a detail that scored its clip is rebuilt on
+        // the next request, against the new fingerprint.
+        if self.fingerprint().await? == before {
+            let mut cache = lock(&self.detail_cache);
+            if cache.len() >= DETAIL_CACHE {
+                cache.clear();
+            }
+            cache.insert(cache_key, (before, detail.clone()));
+        }
+        Ok(detail)
+    }
+
+    async fn build_clip_detail(
+        &self,
+        key: ClipKey,
+        model: Option<&str>,
+        operator: Option<Operator>,
     ) -> Result<ClipDetail> {
         let (dataset, index) = self.clip(key).await?;
         let loaded: &LoadedClip = &dataset.clips[index];
@@ -675,18 +708,11 @@ impl Service {
     }
 }
 
-/// Enum values as the API spells them, for facet keys.
-mod erased {
-    pub trait AsText {
-        fn text(&self) -> String;
-    }
-    impl<T: serde::Serialize> AsText for T {
-        fn text(&self) -> String {
-            match serde_json::to_value(self) {
-                Ok(serde_json::Value::String(s)) => s,
-                Ok(other) => other.to_string(),
-                Err(_) => String::new(),
-            }
-        }
+/// An enum value as the API spells it (`crossing_vehicle`, `test`), for facet keys.
+fn api_text<T: serde::Serialize>(value: &T) -> String {
+    match serde_json::to_value(value) {
+        Ok(serde_json::Value::String(s)) => s,
+        Ok(other) => other.to_string(),
+        Err(_) => String::new(),
     }
 }

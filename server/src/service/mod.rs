@@ -102,6 +102,7 @@ pub struct Service {
     /// Decoded inputs, most recently used last.
     prepared: Mutex<Vec<PreparedEntry>>,
     pub(crate) list_cache: Mutex<HashMap<clips::IndexKey, Arc<clips::ClipIndex>>>,
+    pub(crate) detail_cache: Mutex<HashMap<clips::DetailKey, clips::CachedDetail>>,
     pub(crate) metrics_cache:
         Mutex<HashMap<metrics::MetricsKey, Arc<causeway_core::api::MetricsResponse>>>,
 }
@@ -136,6 +137,7 @@ impl Service {
             datasets: Mutex::new(HashMap::new()),
             prepared: Mutex::new(Vec::new()),
             list_cache: Mutex::new(HashMap::new()),
+            detail_cache: Mutex::new(HashMap::new()),
             metrics_cache: Mutex::new(HashMap::new()),
         })
     }

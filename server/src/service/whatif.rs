@@ -115,14 +115,16 @@ impl Service {
             end_frame: request.window_end,
             len: t,
         };
-        let stored = crate::db::results::cached_for_window(
-            self.db().pool(),
-            key,
-            window,
-            served.sha256(),
-            operator,
-        )
-        .await?;
+        let stored_now = || {
+            crate::db::results::cached_for_window(
+                self.db().pool(),
+                key,
+                window,
+                served.sha256(),
+                operator,
+            )
+        };
+        let mut stored = stored_now().await?;
         let factual_key = RemovalSet::factual();
         let wanted: Vec<RemovalSet> = [factual_key.clone(), removed.clone()]
             .into_iter()
@@ -131,12 +133,7 @@ impl Service {
             .into_iter()
             .collect();
         let cached = wanted.is_empty();
-        let (p_go, factual_p_go) = if cached {
-            (
-                stored.get(&removed).map(|r| r.p_go),
-                stored.get(&factual_key).map(|r| r.p_go),
-            )
-        } else {
+        if !cached {
             let clip = self.prepared(loaded, &served).await?;
             let computing = Instant::now();
             let Response::Logits(logits) = self
@@ -170,19 +167,10 @@ impl Service {
                 .collect();
             scoring::store_passes(self.db(), key, served.sha256(), operator, &passes, None).await?;
             // Read back: the store keeps the first result of a key, and that is the number.
-            let now = crate::db::results::cached_for_window(
-                self.db().pool(),
-                key,
-                window,
-                served.sha256(),
-                operator,
-            )
-            .await?;
-            (
-                now.get(&removed).map(|r| r.p_go),
-                now.get(&factual_key).map(|r| r.p_go),
-            )
-        };
+            stored = stored_now().await?;
+        }
+        let p_go = stored.get(&removed).map(|r| r.p_go);
+        let factual_p_go = stored.get(&factual_key).map(|r| r.p_go);
         let (Some(p_go), Some(factual_p_go)) = (p_go, factual_p_go) else {
             return Err(Error::Internal(anyhow::anyhow!(
                 "a result just stored for clip {} is missing",
