@@ -96,6 +96,17 @@ def write_tiny_dataset(root: Path, clips: int = 9, frames: int = 6, width: int =
         clip = {"id": cid, "scenario": scenario, "cause": "object" if stops else "none"}
         if window:
             clip["labelled_window"] = window
-        clip.update({"risk_objects": risk, "frames": frame_docs, "tracks": tracks})
+        # The simulator's re-runs: without the risk object the ego never stops; without a
+        # side object it does what it did.
+        factual = [fr["behaviour"] for fr in frame_docs]
+        counterfactuals = []
+        for tr in tracks:
+            cause = tr["id"] in risk
+            behaviour = ["go"] * frames if cause else factual
+            counterfactuals.append({"removed": [tr["id"]], "ego_still_stops": stops and not cause,
+                                    "behaviour": behaviour,
+                                    "speed_mps": [8.0 if b == "go" else 0.0 for b in behaviour]})
+        clip.update({"risk_objects": risk, "frames": frame_docs, "tracks": tracks,
+                     "counterfactuals": counterfactuals})
         (cdir / "clip.json").write_text(json.dumps(clip, indent=2) + "\n")
     return root

@@ -47,7 +47,10 @@ def parser() -> argparse.ArgumentParser:
                    help="with intervention: chance of one hole per window whatever its label (the "
                         "removal in an eligible go window, a background decoy otherwise)")
     t.add_argument("--paper-algorithm", action="store_true",
-                   help="with intervention: Algorithm 1 exactly (every eligible go window, no decoys)")
+                   help="with intervention: Algorithm 1 exactly (every eligible go window, no decoys); "
+                        "the same as --scheme paper")
+    t.add_argument("--scheme", choices=["paper", "balanced", "matched", "counterfactual"], default=None,
+                   help="training-time intervention scheme (models/README.md); default balanced, the v1 one")
     t.add_argument("--device", default=None, help="cpu or cuda (default: cuda when present)")
     t.add_argument("--log-every", type=int, default=20)
     t.add_argument("--threads", type=int, default=None, help="torch CPU threads")
@@ -64,7 +67,9 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--no-parity", action="store_true", help="skip the onnxruntime parity check")
 
     v = sub.add_parser("evaluate", help="go/stop and risk-object accuracy of a run")
-    v.add_argument("--run", required=True)
+    src = v.add_mutually_exclusive_group(required=True)
+    src.add_argument("--run", help="a run directory")
+    src.add_argument("--onnx", help="a shipped monolithic graph (its .card.json beside it), e.g. models/causeway-synth-v1.onnx")
     v.add_argument("--data", required=True)
     v.add_argument("--split", default="val", choices=["train", "val", "test"])
     v.add_argument("--mask-mode", choices=["conv", "rgb"], default=None,
@@ -89,7 +94,8 @@ def main(argv: list[str] | None = None) -> int:
                          batch_size=args.batch_size, lr=args.lr, weight_decay=args.weight_decay, seed=args.seed,
                          max_minutes=args.max_minutes, limit_clips=args.limit_clips,
                          class_weights=args.class_weights, intervention=args.intervention,
-                         hole_rate=None if args.paper_algorithm else args.hole_rate,
+                         hole_rate=None if args.paper_algorithm or args.scheme == "paper" else args.hole_rate,
+                         scheme="paper" if args.paper_algorithm else args.scheme,
                          log_every=args.log_every, device=args.device, threads=args.threads,
                          model={k: v for k, v in overrides.items() if v is not None})
         metrics = train(tc, argv=["python -m causeway_train", *argv])
@@ -112,19 +118,26 @@ def main(argv: list[str] | None = None) -> int:
                          indent=2))
         return 0
     if args.command == "evaluate":
+        import torch
+
         from .batches import WindowSet, cache_frames
         from .dataset import read_dataset
         from .evaluate import evaluate
         from .train import load_run, pick_device
 
         device = pick_device(args.device)
-        model, _ = load_run(args.run, device)
+        if args.onnx:
+            from .onnx_model import OnnxModel
+
+            model, device = OnnxModel(args.onnx), torch.device("cpu")
+        else:
+            model, _ = load_run(args.run, device)
         cfg = model.cfg
         ds = read_dataset(args.data, splits=(args.split,), limit=args.limit_clips)
         clips = ds.clips[args.split]
         frames = cache_frames(clips, cfg.input_width, cfg.input_height, ds.manifest, f"decode {args.split}")
         windows = WindowSet(clips, frames, ds.manifest, cfg.frames, cfg.input_width, cfg.input_height)
-        result = evaluate(model, windows, device, mask_mode=args.mask_mode)
+        result = evaluate(model, windows, device, mask_mode=args.mask_mode, keep_windows=bool(args.json))
         result["split"] = args.split
         if args.json:
             Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
@@ -139,6 +152,10 @@ def _summary(val: dict) -> dict:
         "go_stop_accuracy": {k: round(v["accuracy"], 4) for k, v in val["go_stop"].items()},
         "risk_top1": {k: f"{v['top1']:.3f} (random {v['random_top1']:.3f}, n={v['windows']})"
                       for k, v in val["risk"].items()},
+        "risk_macc": {k: round(v["macc"], 4) for k, v in val["risk"].items()},
+        "causal_contrast": {k: "  ".join(f"{n}={'-' if v[n] is None else f'{v[n]:+.3f}'}" for n in
+                                         ("d_risk", "d_nonrisk", "d_background", "d_risk_list_only"))
+                            for k, v in val.get("contrast", {}).items()},
     }
 
 

@@ -56,6 +56,14 @@ class Track:
 
 
 @dataclass
+class Counterfactual:
+    """The simulator's re-run of the clip without `removed` (clip.json `counterfactuals`)."""
+    removed: tuple[int, ...]
+    ego_still_stops: bool
+    behaviours: list[int]  # GO / STOP by frame index, the counterfactual ego's
+
+
+@dataclass
 class Clip:
     id: str
     scenario: str
@@ -66,6 +74,7 @@ class Clip:
     behaviours: list[int]  # GO / STOP by frame index
     tracks: list[Track]
     directory: Path
+    counterfactuals: list[Counterfactual] = field(default_factory=list)
 
 
 @dataclass
@@ -233,6 +242,18 @@ def parse_clip(doc: dict, path: Path, manifest: Manifest, expected_id: str) -> C
         if not 0 <= start <= end < len(frames):
             raise DatasetError(f"{where}: labelled_window {start}..{end} is not inside 0..{len(frames) - 1}")
         window = (start, end)
+    counterfactuals = []
+    for j, cf in enumerate(doc.get("counterfactuals") or []):
+        cw = f"{where}: counterfactuals[{j}]"
+        removed = _get(cf, "removed", list, cw)
+        if not removed or any(r not in ids for r in removed) or len(set(removed)) != len(removed):
+            raise DatasetError(f"{cw}: removed {removed!r} must be distinct track ids of the clip")
+        cf_behaviour = _get(cf, "behaviour", list, cw)
+        if len(cf_behaviour) != len(frames) or any(b not in BEHAVIOURS for b in cf_behaviour):
+            raise DatasetError(f"{cw}: behaviour must be one 'go'/'stop' per frame ({len(frames)})")
+        counterfactuals.append(Counterfactual(
+            removed=tuple(sorted(removed)), ego_still_stops=bool(_get(cf, "ego_still_stops", bool, cw)),
+            behaviours=[BEHAVIOURS[b] for b in cf_behaviour]))
     return Clip(
         id=cid,
         scenario=_get(doc, "scenario", str, where),
@@ -243,6 +264,7 @@ def parse_clip(doc: dict, path: Path, manifest: Manifest, expected_id: str) -> C
         behaviours=behaviours,
         tracks=tracks,
         directory=path.parent,
+        counterfactuals=counterfactuals,
     )
 
 

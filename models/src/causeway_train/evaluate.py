@@ -1,16 +1,23 @@
-"""Validation numbers, in PyTorch: go/stop accuracy, and risk-object identification by
-intervention (paper, Algorithm 2).
+"""Evaluation numbers, in PyTorch: go/stop accuracy, risk-object identification by
+intervention (paper, Algorithm 2), and the causal contrast.
 
-Risk-object top-1 accuracy: one sample per `stop` window whose last frame lies in its clip's
-labelled window, for clips whose ground-truth risk set is non-empty. Each object k of the
+Samples (`is_risk_sample`, one rule with `core/src/metrics.rs`, written in docs/metrics.md): a
+`stop` window whose last frame lies in its clip's labelled window, in a clip whose ground-truth
+risk set is non-empty and has a member with a box in that last frame. Each object k of the
 window is removed in turn (mask zeroed in every frame, dropped from the list); the prediction
-is argmax_k P(go | k removed); correct when that track is in the ground-truth risk set. A
-window without objects counts as wrong (a sample with no prediction). Reported per scenario,
-never pooled only (the paper's unit), beside the random-selection expectation.
+is argmax_k P(go | k removed) (ties: the lower track id). Reported per scenario, never pooled
+only (the paper's unit): top-1 (the predicted track is in the risk set), Acc@0.5, Acc@0.75 and
+mAcc (IoU of the predicted and a ground-truth box in the last frame, as `causeway evaluate`),
+and the random-selection expectation of top-1. A window without objects counts as wrong.
+
+The causal contrast (`risk_accuracy`) asks whether the model tells a cause from a bystander:
+mean ΔP(go) for removing a risk object, a non-risk object, and a background hole of the
+removal holes' own size/position distribution.
 """
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 
 import numpy as np
@@ -18,9 +25,11 @@ import torch
 from tqdm import tqdm
 
 from .batches import WindowSet, collate, normalise
-from .dataset import STOP
-from .intervention import remove_object
+from .dataset import STOP, Clip
+from .intervention import erase_box, pool_decoy
 from .model import DrivingModel, logits_of
+
+IOU_THRESHOLDS = (0.50, 0.55, 0.60, 0.65, 0.70, 0.75, 0.80, 0.85, 0.90, 0.95)
 
 
 def _forward(model: DrivingModel, batch: dict, device) -> torch.Tensor:
@@ -49,58 +58,184 @@ def go_stop_accuracy(model: DrivingModel, windows: WindowSet, device, batch_size
     return {k: {"accuracy": correct[k] / total[k], "windows": total[k]} for k in sorted(total)}
 
 
+def is_risk_sample(clip: Clip, end: int) -> bool:
+    """The sample rule of `core/src/metrics.rs` (docs/metrics.md): the window ending at frame
+    `end` is a ground-truth sample when that frame lies in the clip's labelled window and is
+    `stop`, the clip's risk set is non-empty, and at least one risk track has a box in that
+    frame (without one there is no box to compare a prediction with)."""
+    lw = clip.labelled_window
+    if not clip.risk_objects or lw is None or not lw[0] <= end <= lw[1] or clip.behaviours[end] != STOP:
+        return False
+    tracks = {t.id: t for t in clip.tracks}
+    return any(end in tracks[r].boxes for r in clip.risk_objects if r in tracks)
+
+
 def risk_samples(windows: WindowSet) -> list[int]:
-    """Indices of the windows that are risk-identification samples (see the module doc)."""
-    out = []
-    for i, w in enumerate(windows.windows):
-        clip = windows.clips[w.clip]
-        lw = clip.labelled_window
-        if w.label == STOP and clip.risk_objects and lw is not None and lw[0] <= w.end <= lw[1]:
-            out.append(i)
-    return out
+    """Indices of the windows that are risk-identification samples (`is_risk_sample`)."""
+    return [i for i, w in enumerate(windows.windows) if is_risk_sample(windows.clips[w.clip], w.end)]
+
+
+def iou(a, b) -> np.float32:
+    """IoU of two x1,y1,x2,y2 boxes in float32, as `core/src/metrics.rs::iou` computes it."""
+    a = np.asarray(a, dtype=np.float32)
+    b = np.asarray(b, dtype=np.float32)
+    area_a = (a[2] - a[0]) * (a[3] - a[1]) if a[2] - a[0] > 0 and a[3] - a[1] > 0 else np.float32(0)
+    area_b = (b[2] - b[0]) * (b[3] - b[1]) if b[2] - b[0] > 0 and b[3] - b[1] > 0 else np.float32(0)
+    if area_a == 0 or area_b == 0:
+        return np.float32(0)
+    w = min(a[2], b[2]) - max(a[0], b[0])
+    h = min(a[3], b[3]) - max(a[1], b[1])
+    if not (w > 0 and h > 0):
+        return np.float32(0)
+    inter = np.float32(w * h)
+    union = np.float32(area_a + area_b - inter)
+    return np.float32(min(max(inter / union, 0.0), 1.0)) if union > 0 else np.float32(0)
+
+
+def top_scored(scores: dict[int, float]) -> int | None:
+    """The highest-scored track, ties to the lower id, NaN ignored (metrics.rs::top_scored)."""
+    best = None
+    for track in sorted(scores):
+        p = scores[track]
+        if math.isnan(p):
+            continue
+        if best is None or p > scores[best]:
+            best = track
+    return best
+
+
+def acc_tally(clips: list[Clip], results: dict[tuple[str, int], dict[int, float]], t: int) -> dict:
+    """Acc_θ per scenario from stored per-window results, exactly as `causeway evaluate` counts
+    it (`core/src/metrics.rs`, `Tally::add_clip`, the Acc part): `results[(clip id, end frame)]`
+    = {track: P(go | track removed)}. Returns per scenario (and "all", pooled only for
+    convenience) samples, samples_with_result, correct per IoU threshold, acc_50, acc_75, macc."""
+    tallies: dict[str, dict] = {}
+    for clip in clips:
+        tracks = {tr.id: tr for tr in clip.tracks}
+        for end in range(t - 1, len(clip.images)):
+            if not is_risk_sample(clip, end):
+                continue
+            for key in (clip.scenario, "all"):
+                tallies.setdefault(key, {"samples": 0, "samples_with_result": 0, "correct": [0] * 10})
+            gt = [tracks[r].boxes[end] for r in clip.risk_objects if r in tracks and end in tracks[r].boxes]
+            found = results.get((clip.id, end))
+            best = None
+            if found is not None:
+                pred = top_scored(found)
+                if pred is not None and pred in tracks and end in tracks[pred].boxes:
+                    best = max(iou(tracks[pred].boxes[end], g) for g in gt)
+            for key in (clip.scenario, "all"):
+                tl = tallies[key]
+                tl["samples"] += 1
+                tl["samples_with_result"] += found is not None
+                if best is not None:
+                    for j, theta in enumerate(IOU_THRESHOLDS):
+                        tl["correct"][j] += int(best > theta)
+    for tl in tallies.values():
+        n = tl["samples"]
+        tl["acc_50"] = tl["correct"][0] / n
+        tl["acc_75"] = tl["correct"][5] / n
+        tl["macc"] = sum(c / n for c in tl["correct"]) / len(IOU_THRESHOLDS)
+    return dict(sorted(tallies.items()))
 
 
 @torch.no_grad()
-def risk_scores(model: DrivingModel, windows: WindowSet, i: int, device) -> np.ndarray:
-    """P(go | object k removed) for every object k of window i (one batched call)."""
+def intervene(model: DrivingModel, windows: WindowSet, i: int, device, removals: list[tuple[list[int], list[int]]],
+              decoys: list[np.ndarray]) -> np.ndarray:
+    """P(go) of window i under each intervention, in one batched call: first each
+    (mask-removed, list-removed) pair of object-index lists — the mask zeroed over the boxes of
+    the first list in every frame, the second list's objects dropped — then each background
+    hole track [T, 4] (input pixels, nothing dropped)."""
     model.eval()
     w = windows.windows[i]
-    boxes = windows.scaled_boxes(w)
-    n = boxes.shape[1]
-    if n == 0:
-        return np.zeros(0, dtype=np.float32)
+    boxes = windows.scaled_boxes(w)  # [T, N, 4], input pixels
     frames = torch.from_numpy(np.ascontiguousarray(windows.frames_of(w)))
-    ones = np.ones((windows.t, 1, windows.height, windows.width), dtype=np.float32)
     items = []
-    for k in range(n):
-        masks_k, boxes_k = remove_object(ones, boxes, k)
-        items.append({"frames": frames, "masks": torch.from_numpy(masks_k),
-                      "boxes": torch.from_numpy(np.ascontiguousarray(boxes_k)), "label": w.label,
-                      "removed": w.track_ids[k]})
+    for masked, dropped in removals:
+        masks = np.ones((windows.t, 1, windows.height, windows.width), dtype=np.float32)
+        for k in masked:
+            for f in range(windows.t):
+                erase_box(masks[f], boxes[f, k])
+        keep = [k for k in range(boxes.shape[1]) if k not in dropped]
+        items.append({"frames": frames, "masks": torch.from_numpy(masks),
+                      "boxes": torch.from_numpy(np.ascontiguousarray(boxes[:, keep])), "label": w.label,
+                      "removed": -1})
+    for hole in decoys:
+        masks = np.ones((windows.t, 1, windows.height, windows.width), dtype=np.float32)
+        for f in range(windows.t):
+            erase_box(masks[f], hole[f])
+        items.append({"frames": frames, "masks": torch.from_numpy(masks),
+                      "boxes": torch.from_numpy(np.ascontiguousarray(boxes)), "label": w.label, "removed": -1})
     batch = collate(items)
     return torch.softmax(_forward(model, batch, device), dim=1)[:, 0].cpu().numpy()
 
 
-def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: bool = True) -> dict:
-    hits = defaultdict(int)
-    total = defaultdict(int)
-    chance = defaultdict(float)
-    for i in tqdm(risk_samples(windows), desc="risk by intervention", leave=False, disable=not progress):
+def risk_scores(model: DrivingModel, windows: WindowSet, i: int, device) -> np.ndarray:
+    """P(go | object k removed) for every object k of window i (Algorithm 2; one batched call)."""
+    n = len(windows.windows[i].track_ids)
+    if n == 0:
+        return np.zeros(0, dtype=np.float32)
+    return intervene(model, windows, i, device, [([k], [k]) for k in range(n)], [])
+
+
+CONTRAST_KEYS = ("factual", "d_risk", "d_nonrisk", "d_background", "d_risk_list_only", "d_risk_mask_only")
+
+
+def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: bool = True,
+                  seed: int = 0) -> tuple[dict, dict, list[dict]]:
+    """Over the risk samples: (top-1 and Acc_θ per scenario, the causal contrast per scenario,
+    the per-window results). The causal contrast is the mean change of P(go) from the factual
+    window when removing (mask and list) a risk object, a non-risk object, or nothing but a
+    background hole drawn from the removal holes' own size/position distribution
+    (`intervention.pool_decoy` over every object track of the samples); and for the risk object
+    the list-only and mask-only removals. Per window each is averaged over its objects first;
+    a window lacking a kind (no non-risk object, no hole that fits) is left out of that mean."""
+    samples = risk_samples(windows)
+    pool = [windows.scaled_boxes(windows.windows[i]) for i in samples if windows.windows[i].track_ids]
+    hits, total, chance = defaultdict(int), defaultdict(int), defaultdict(float)
+    sums: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+    results: dict[tuple[str, int], dict[int, float]] = {}
+    rows = []
+    for i in tqdm(samples, desc="risk by intervention", leave=False, disable=not progress):
         w = windows.windows[i]
         clip = windows.clips[w.clip]
         risk = set(clip.risk_objects)
-        scores = risk_scores(model, windows, i, device)
-        ok = 0
-        rand = 0.0
-        if len(scores):
-            ok = int(w.track_ids[int(np.argmax(scores))] in risk)
-            rand = sum(t in risk for t in w.track_ids) / len(w.track_ids)
+        n = len(w.track_ids)
+        ok, rand = 0, 0.0
+        rng = np.random.default_rng([seed, i])
+        hole = pool_decoy(pool, windows.scaled_boxes(w), rng)
+        risk_idx = [k for k in range(n) if w.track_ids[k] in risk]
+        removals = [([k], [k]) for k in range(n)] + [([], [k]) for k in risk_idx] + [([k], []) for k in risk_idx]
+        p = intervene(model, windows, i, device, [([], [])] + removals, [hole] if hole is not None else [])
+        factual, full = float(p[0]), p[1: 1 + n]
+        list_only, mask_only = p[1 + n: 1 + n + len(risk_idx)], p[1 + n + len(risk_idx): 1 + n + 2 * len(risk_idx)]
+        scores = {w.track_ids[k]: float(full[k]) for k in range(n)}
+        results[(clip.id, w.end)] = scores
+        rows.append({"clip": clip.id, "end_frame": w.end, "factual_p_go": factual, "scores": scores})
+        if n:
+            ok = int(w.track_ids[int(np.argmax(full))] in risk)
+            rand = len(risk_idx) / n
+        nonrisk = [float(full[k]) - factual for k in range(n) if k not in risk_idx]
+        values = {"factual": [factual],
+                  "d_risk": [float(full[k]) - factual for k in risk_idx],
+                  "d_nonrisk": nonrisk,
+                  "d_background": [float(p[-1]) - factual] if hole is not None else [],
+                  "d_risk_list_only": [float(v) - factual for v in list_only],
+                  "d_risk_mask_only": [float(v) - factual for v in mask_only]}
         for key in (clip.scenario, "all"):
             hits[key] += ok
             total[key] += 1
             chance[key] += rand
-    return {k: {"top1": hits[k] / total[k], "random_top1": chance[k] / total[k], "windows": total[k]}
-            for k in sorted(total)}
+            for name, v in values.items():
+                if v:
+                    sums[key][name].append(float(np.mean(v)))
+    acc = acc_tally(windows.clips, results, windows.t)
+    risk_out = {k: {"top1": hits[k] / total[k], "random_top1": chance[k] / total[k], "windows": total[k],
+                    "acc_50": acc[k]["acc_50"], "acc_75": acc[k]["acc_75"], "macc": acc[k]["macc"]}
+                for k in sorted(total)}
+    contrast = {k: {**{name: (float(np.mean(sums[k][name])) if sums[k][name] else None) for name in CONTRAST_KEYS},
+                    "windows": total[k]} for k in sorted(total)}
+    return risk_out, contrast, rows
 
 
 def largest_box_accuracy(windows: WindowSet) -> dict:
@@ -124,16 +259,20 @@ def largest_box_accuracy(windows: WindowSet) -> dict:
 
 
 def evaluate(model: DrivingModel, windows: WindowSet, device, mask_mode: str | None = None,
-             progress: bool = True) -> dict:
-    """Both metrics, with the model's inference removal operator (or `mask_mode`)."""
+             progress: bool = True, keep_windows: bool = False) -> dict:
+    """Go/stop accuracy, risk identification and the causal contrast, with the model's inference
+    removal operator (or `mask_mode`); with `keep_windows`, the per-window results too."""
     previous = model.encoder.mask_mode
     model.encoder.mask_mode = mask_mode or model.cfg.mask_mode
     try:
+        risk, contrast, rows = risk_accuracy(model, windows, device, progress=progress)
         return {
             "mask_mode": model.encoder.mask_mode,
             "go_stop": go_stop_accuracy(model, windows, device, progress=progress),
-            "risk": risk_accuracy(model, windows, device, progress=progress),
+            "risk": risk,
+            "contrast": contrast,
             "risk_largest_box": largest_box_accuracy(windows),
+            **({"windows": rows} if keep_windows else {}),
         }
     finally:
         model.encoder.mask_mode = previous

@@ -93,3 +93,57 @@ def decoy_boxes(boxes: np.ndarray, width: int, height: int, rng: np.random.Gener
         if not overlaps.any():
             return shifted
     return None
+
+
+def track_overlaps(track: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """bool [M]: does the hole track [T, 4] overlap box track m of `boxes` [T, M, 4] in any frame?
+    Boxes that only touch do not overlap (the pixel rule zeroes no shared pixel)."""
+    hit = (
+        (track[:, None, 0] < boxes[:, :, 2]) & (boxes[:, :, 0] < track[:, None, 2])
+        & (track[:, None, 1] < boxes[:, :, 3]) & (boxes[:, :, 1] < track[:, None, 3])
+    )  # [T, M]
+    return hit.any(axis=0)
+
+
+def isolated_objects(boxes: np.ndarray) -> list[int]:
+    """Objects of a window [T, N, 4] whose track overlaps no other object's box in any frame:
+    removing one of them erases nothing of another object, as a background hole never does."""
+    n = boxes.shape[1]
+    out = []
+    for k in range(n):
+        others = np.delete(boxes, k, axis=1)  # [T, N-1, 4]
+        if not track_overlaps(boxes[:, k], others).any():
+            out.append(k)
+    return out
+
+
+def pool_decoy(pool: list[np.ndarray], boxes: np.ndarray, rng: np.random.Generator,
+               tries: int = 50) -> np.ndarray | None:
+    """A background hole [T, 4] drawn from the removal holes' own distribution: a track of the
+    pool (`pool[j]` is one window's candidate tracks [T, M_j, 4]; a window, then a track,
+    uniformly — the same two-stage draw as a removal) at its own image position, accepted only
+    if it overlaps no object of this window [T, N, 4] in any frame. None when no draw fits.
+
+    Unlike `decoy_boxes` (uniform shifts over the whole image, never over another box), the
+    hole lands where the removed objects are, with their sizes and motions."""
+    if not pool:
+        return None
+    for _ in range(tries):
+        tracks = pool[int(rng.integers(0, len(pool)))]
+        track = tracks[:, int(rng.integers(0, tracks.shape[1]))]
+        if boxes.shape[1] == 0 or not track_overlaps(track, boxes).any():
+            return track.copy()
+    return None
+
+
+def hole_features(hole: np.ndarray, kept: np.ndarray, width: int, height: int) -> dict:
+    """What a model could read off a hole track [T, 4] (input pixels) beside the kept objects
+    [T, M, 4]: the last frame's area and centre as fractions of the image, and whether it
+    overlaps a kept box in any frame."""
+    x1, y1, x2, y2 = (float(v) for v in hole[-1])
+    return {
+        "area": max(x2 - x1, 0.0) * max(y2 - y1, 0.0) / (width * height),
+        "cx": (x1 + x2) / 2 / width,
+        "cy": (y1 + y2) / 2 / height,
+        "overlap": float(kept.shape[1] > 0 and bool(track_overlaps(hole, kept).any())),
+    }

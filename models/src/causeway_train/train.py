@@ -46,6 +46,8 @@ class TrainConfig:
     # One hole per window with this chance, whatever the label (removal or background decoy;
     # ours). None: the paper's Algorithm 1 exactly, which leaks the label (batches.WindowSet).
     hole_rate: float | None = 0.5
+    # batches.SCHEMES; None: "paper" when hole_rate is None, else "balanced" (the v1 default).
+    scheme: str | None = None
     log_every: int = 20
     device: str | None = None
     threads: int | None = None  # torch CPU threads (default: torch's, one per core)
@@ -115,7 +117,7 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
         frames = cache_frames(ds.clips[split], cfg.input_width, cfg.input_height, m, f"decode {split}")
         sets[split] = WindowSet(ds.clips[split], frames, m, cfg.frames, cfg.input_width, cfg.input_height,
                                 intervention=(split == "train" and intervention), seed=tc.seed,
-                                hole_rate=tc.hole_rate)
+                                hole_rate=tc.hole_rate, scheme=tc.scheme)
     train_set, val_set = sets["train"], sets["val"]
     if len(train_set) == 0:
         raise ValueError(f"{tc.data}: no training windows of {cfg.frames} frames")

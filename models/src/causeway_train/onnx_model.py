@@ -1,0 +1,53 @@
+"""A shipped ONNX graph behind the PyTorch model's evaluation interface, so that
+`python -m causeway_train evaluate --onnx models/causeway-synth-v1.onnx` scores the shipped
+model with exactly the preprocessing, sample rule and interventions of a trained run (the
+ONNX initialisers do not map back onto the PyTorch state dict: the exporter folds LSTM biases
+and some batch-norm terms). Only the convolution-mask operator the graph was exported with
+can be evaluated this way (`mask_mode` "conv" for a partial CNN)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import onnxruntime as ort
+import torch
+
+from .model import ModelConfig
+
+
+@dataclass
+class _Encoder:
+    mask_mode: str
+
+
+class OnnxModel:
+    """`model(frames, masks, boxes, obj_valid) -> logits [B, 2]` through ONNX Runtime, with
+    the `cfg`, `encoder.mask_mode` and `eval()` that `evaluate.py` uses."""
+
+    def __init__(self, graph: Path | str, threads: int = 2):
+        graph = Path(graph)
+        card_path = graph.with_name(graph.name.replace(".onnx", ".card.json"))
+        card = json.loads(card_path.read_text())
+        self.cfg = ModelConfig.from_dict(card["model"])
+        self.card = card
+        self.encoder = _Encoder(card.get("removal_operator", self.cfg.mask_mode))
+        opts = ort.SessionOptions()
+        opts.intra_op_num_threads = threads
+        opts.inter_op_num_threads = 1
+        self.session = ort.InferenceSession(str(graph), opts, providers=["CPUExecutionProvider"])
+        self.inputs = [i.name for i in self.session.get_inputs()]
+
+    def eval(self) -> "OnnxModel":
+        return self
+
+    def __call__(self, frames: torch.Tensor, masks: torch.Tensor, boxes: torch.Tensor,
+                 obj_valid: torch.Tensor) -> torch.Tensor:
+        if self.encoder.mask_mode != self.card.get("removal_operator", "conv"):
+            raise ValueError(f"the ONNX graph removes with {self.card.get('removal_operator')!r} only")
+        feeds = dict(zip(self.inputs, (frames, masks, boxes, obj_valid)))
+        (logits, *_) = self.session.run(None, {k: np.ascontiguousarray(v.numpy(), dtype=np.float32)
+                                              for k, v in feeds.items()})
+        return torch.from_numpy(logits)
