@@ -8,6 +8,7 @@ from causeway_train.__main__ import main
 from causeway_train.batches import WindowSet, cache_frames, collate, normalise
 from causeway_train.dataset import read_dataset
 from causeway_train.train import load_run
+from tiny_dataset import write_tiny_dataset
 
 TINY_FLAGS = ["--input-width", "64", "--input-height", "32", "--width", "8", "--blocks", "1,1,1", "--hidden", "12",
               "--roi-size", "4", "--roi-channels", "5"]
@@ -53,3 +54,37 @@ def test_a_tiny_run_trains_exports_and_evaluates_end_to_end(tiny_dataset, tmp_pa
     evaluated = json.loads((tmp_path / "eval.json").read_text())
     assert evaluated["go_stop"] == metrics["val"]["go_stop"]
     assert evaluated["risk"] == metrics["val"]["risk"]
+
+
+def test_a_tiny_model_learns_a_trivially_learnable_scene_and_sees_its_cause(tmp_path):
+    """In the tiny data the ego stops exactly when the red object reaches the road: a model
+    that learns anything must get go/stop nearly right, and removing the red object (and only
+    it) must free the ego. Measured: 100 % go/stop, top-1 100 % (random 37.5 %), ΔP(go) +0.63
+    for the cause against -0.005 for a bystander, in ~4 s."""
+    data = write_tiny_dataset(tmp_path / "data", clips=40, frames=6, seed=5)
+    run = tmp_path / "run"
+    assert main(["train", "--data", str(data), "--out", str(run), "--epochs", "6", "--batch-size", "8",
+                 "--scheme", "matched", "--threads", "1", *TINY_FLAGS]) == 0
+    val = json.loads((run / "metrics.json").read_text())["val"]
+    assert val["go_stop"]["all"]["accuracy"] >= 0.9
+    risk, contrast = val["risk"]["all"], val["contrast"]["all"]
+    assert risk["windows"] >= 10 and risk["top1"] >= 0.8 > risk["random_top1"]
+    assert contrast["d_risk"] > 0.3
+    assert abs(contrast["d_nonrisk"]) < 0.1 and abs(contrast["d_background"]) < 0.1
+
+
+def test_training_is_deterministic_for_a_seed(tiny_dataset, tmp_path):
+    """Two runs with one seed give the same losses and bit-identical weights (the intervention
+    draws are seeded per (seed, epoch, window), the loader by the seed)."""
+    from safetensors.torch import load_file
+
+    runs = []
+    for name in ("a", "b"):
+        run = tmp_path / name
+        assert main(["train", "--data", str(tiny_dataset), "--out", str(run), "--epochs", "2", "--batch-size", "4",
+                     "--log-every", "1", "--scheme", "counterfactual", "--threads", "1", *TINY_FLAGS]) == 0
+        log = [json.loads(line) for line in (run / "log.jsonl").read_text().splitlines()]
+        runs.append(([r["loss"] for r in log if r["kind"] == "step"], load_file(str(run / "model.safetensors"))))
+    (loss_a, w_a), (loss_b, w_b) = runs
+    assert loss_a == loss_b and len(loss_a) > 0
+    assert w_a.keys() == w_b.keys() and all(torch.equal(w_a[k], w_b[k]) for k in w_a)
