@@ -1,0 +1,199 @@
+"""Writes models/RESULTS.md from TEST-split evaluations only (`python -m causeway_train evaluate
+--split test --json`), plus the runs' own config/metrics for how each was trained.
+
+Usage:
+  python models/scripts/make_results.py --reference REF.test.eval.json --compare DIR [--out models/RESULTS.md]
+DIR is the output of models/scripts/compare_schemes.sh: DIR/<scheme>/{config,metrics}.json,
+DIR/<scheme>.test.eval.json, DIR/<scheme>.val.eval.json (val is used for one thing only: naming
+the scheme one would pick without looking at test), DIR/<scheme>.time (GNU time -v).
+
+Every number about the paper below is copied from /work/shared/paper/who-make-drivers-stop.tex,
+Table 2 (`table:cause_object_identification_acc`) and Table 3 (`table:comparison_baselines`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+from pathlib import Path
+
+SCENARIOS = ["crossing_vehicle", "crossing_pedestrian", "parked_vehicle", "congestion", "multi_cause"]
+PAPER_SCENARIOS = SCENARIOS[:4]
+NAMES = {"paper": "Algorithm 1 as written (`--scheme paper`)",
+         "balanced": "v1 balanced holes (`--scheme balanced`)",
+         "matched": "leak-free matched holes (`--scheme matched`)",
+         "counterfactual": "counterfactual-supervised (`--scheme counterfactual`)"}
+
+# The paper, Table 2 (mAcc, %, per scenario CV / CP / PV / C) and Table 3 (mAcc, %).
+PAPER_TABLE2 = {
+    "Vanilla CNN / RGB / no TwI": (31.4, 14.9, 29.7, 76.8),
+    "Partial CNN / RGB / no TwI": (33.5, 16.2, 29.0, 73.7),
+    "Partial CNN / RGB / TwI": (36.2, 13.5, 32.4, 82.6),
+    "Partial CNN / Conv / no TwI": (33.6, 16.2, 29.5, 78.0),
+    "Partial CNN / Conv / TwI": (38.5, 19.3, 28.8, 77.3),
+    "Partial CNN + Object / Conv / no TwI": (34.4, 18.9, 24.7, 79.7),
+    "Partial CNN + Object / Conv / TwI (the paper's model)": (43.0, 27.0, 39.8, 81.0),
+}
+PAPER_TABLE2_ACC50_FINAL = (49.2, 35.7, 47.1, 92.9)
+PAPER_TABLE3 = {
+    "Random Selection": (15.1, 7.1, 6.4, 5.5),
+    "Driver's Attention Prediction": (16.8, 8.9, 10.0, 21.3),
+    "Object-level Attention Selector": (36.5, 21.2, 20.1, 8.9),
+    "Pixel-level Attention + Causality Test": (41.9, 21.5, 34.6, 62.7),
+    "Ours (the paper)": (43.0, 27.0, 39.8, 81.0),
+}
+
+
+def pct(v) -> str:
+    return "–" if v is None else f"{100 * v:.1f}"
+
+
+def signed(v) -> str:
+    return "–" if v is None else f"{v:+.3f}"
+
+
+def wall_seconds(path: Path) -> float | None:
+    if not path.exists():
+        return None
+    m = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): ([\d:.]+)", path.read_text())
+    if not m:
+        return None
+    parts = [float(p) for p in m.group(1).split(":")]
+    return sum(p * 60 ** i for i, p in enumerate(reversed(parts)))
+
+
+def risk_table(rows: list[tuple[str, dict]], key: str) -> list[str]:
+    out = ["| model | " + " | ".join(SCENARIOS) + " |", "|" + " --- |" * (len(SCENARIOS) + 1)]
+    for label, ev in rows:
+        out.append(f"| {label} | " + " | ".join(pct(ev["risk"].get(s, {}).get(key)) for s in SCENARIOS) + " |")
+    first = rows[0][1]["risk"]
+    out.append("| random selection (top-1 expectation) | " + " | ".join(
+        f"{pct(first.get(s, {}).get('random_top1'))}" for s in SCENARIOS) + " |")
+    if "risk_largest_box" in rows[0][1]:
+        lb = rows[0][1]["risk_largest_box"]
+        out.append("| largest box in the last frame (no model; top-1) | " + " | ".join(
+            pct(lb.get(s, {}).get("top1")) for s in SCENARIOS) + " |")
+    out.append("| samples (windows) | " + " | ".join(str(first.get(s, {}).get("windows", 0)) for s in SCENARIOS) + " |")
+    return out
+
+
+def go_stop_table(rows: list[tuple[str, dict]]) -> list[str]:
+    scen = sorted({s for _, ev in rows for s in ev["go_stop"] if s != "all"})
+    out = ["| model | " + " | ".join(scen) + " | all |", "|" + " --- |" * (len(scen) + 2)]
+    for label, ev in rows:
+        out.append(f"| {label} | " + " | ".join(pct(ev["go_stop"].get(s, {}).get("accuracy")) for s in scen + ["all"]) + " |")
+    return out
+
+
+def contrast_table(rows: list[tuple[str, dict]]) -> list[str]:
+    out = ["| model | scenario | factual P(go) | ΔP(go) risk | ΔP(go) non-risk | ΔP(go) background | "
+           "ΔP(go) risk, list only | ΔP(go) risk, mask only |", "|" + " --- |" * 8]
+    for label, ev in rows:
+        for s in SCENARIOS:
+            c = ev.get("contrast", {}).get(s)
+            if c:
+                out.append(f"| {label} | {s} | {c['factual']:.3f} | {signed(c['d_risk'])} | {signed(c['d_nonrisk'])} | "
+                           f"{signed(c['d_background'])} | {signed(c['d_risk_list_only'])} | {signed(c['d_risk_mask_only'])} |")
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--reference", required=True, help="test eval JSON of the shipped model (evaluate --onnx)")
+    p.add_argument("--compare", required=True, help="compare_schemes.sh output directory")
+    p.add_argument("--out", default="models/RESULTS.md")
+    args = p.parse_args()
+    cmp_dir = Path(args.compare)
+    ref = json.loads(Path(args.reference).read_text())
+    assert ref["split"] == "test", "RESULTS.md is made from the test split only"
+    schemes = [s for s in ("paper", "balanced", "matched", "counterfactual") if (cmp_dir / f"{s}.test.eval.json").exists()]
+    evals, vals, configs, metrics = {}, {}, {}, {}
+    for s in schemes:
+        evals[s] = json.loads((cmp_dir / f"{s}.test.eval.json").read_text())
+        assert evals[s]["split"] == "test"
+        vals[s] = json.loads((cmp_dir / f"{s}.val.eval.json").read_text())
+        configs[s] = json.loads((cmp_dir / s / "config.json").read_text())
+        metrics[s] = json.loads((cmp_dir / s / "metrics.json").read_text())
+    rows = [("shipped `causeway-synth-v1` (v1 balanced, 10 epochs × 486 clips)", ref)] + \
+           [(NAMES[s], evals[s]) for s in schemes]
+
+    def val_score(s: str) -> float:  # mean mAcc over the paper's four scenarios, on val
+        return sum(vals[s]["risk"][sc]["macc"] for sc in PAPER_SCENARIOS if sc in vals[s]["risk"]) / len(PAPER_SCENARIOS)
+
+    chosen = max(schemes, key=val_score) if schemes else None
+    any_cfg = configs[schemes[0]] if schemes else None
+    lines = ["# Results: the driving model on the synthetic benchmark", "",
+             "Generated by `models/scripts/make_results.py` from **test-split** evaluations only "
+             "(`python -m causeway_train evaluate --split test --json`; the shipped model through "
+             "`--onnx models/causeway-synth-v1.onnx`, the same Python preprocessing, samples and interventions). "
+             "Do not edit by hand.", "",
+             "**Data.** `causeway simulate --out bench --clips 700 --seed 7` with the simulator of this branch "
+             "(today's benchmark, v1): 486 train / 107 val / 107 test clips, 12 frames at 3 fps, 320×180.", "",
+             "**Metrics** (one definition with `causeway evaluate`: [docs/metrics.md](../docs/metrics.md); "
+             "`models/tests/test_metrics_parity.py` checks Python against Rust on stored results). A sample is a "
+             "`stop` window whose last frame is in the labelled window and shows a ground-truth risk object. "
+             "Prediction = argmax_k P(go | k removed) over the tracks of the last frame; Acc_θ: IoU with a "
+             "ground-truth box > θ; mAcc = mean over θ = 0.50…0.95. Per scenario, never pooled. With ground-truth "
+             "tracks as candidates, mAcc is top-1 identity up to overlapping boxes, so it is not comparable with "
+             "the paper's numbers (HDD, detected boxes). **Causal contrast**: mean ΔP(go) from the factual window "
+             "when removing a risk object, a non-risk object, or only a background hole drawn from the removal "
+             "holes' own size/position distribution; and the risk object removed from the object list only / the "
+             "mask only. A model that sees the cause has ΔP(go) risk ≫ non-risk ≈ background ≈ 0.", ""]
+    if schemes:
+        tr = any_cfg["training"]
+        lines += ["## Same-budget comparison of the training-time intervention schemes", "",
+                  f"Variant `partial_cnn_object`, every scheme trained alike: the first {tr['limit_clips']} training "
+                  f"clips ({any_cfg['data']['train_windows']} windows), {tr['epochs']} epochs, batch {tr['batch_size']}, "
+                  f"Adam lr {tr['lr']}, seed {tr['seed']}, input {any_cfg['model']['input_width']}×"
+                  f"{any_cfg['model']['input_height']}, hole rate {tr['hole_rate']} (paper: none), "
+                  f"{any_cfg['threads']} torch threads on a 2-core CPU shared with Rust builds "
+                  f"(`models/scripts/compare_schemes.sh bench OUT --epochs {tr['epochs']} --limit-clips "
+                  f"{tr['limit_clips']} --seed {tr['seed']}`). The shipped model had a larger budget "
+                  "(10 epochs on all 486 clips), so it is a reference, not a same-budget row.", "",
+                  "| scheme | epochs | steps | training s | windows/s | wall s (with evaluation per epoch) |",
+                  "| --- | --- | --- | --- | --- | --- |"]
+        for s in schemes:
+            m = metrics[s]
+            w = wall_seconds(cmp_dir / f"{s}.time")
+            lines.append(f"| {NAMES[s]} | {m['epochs']} | {m['steps']} | {m['train_seconds']} | {m['train_windows_per_s']} | "
+                         f"{'–' if w is None else round(w)} |")
+        lines += ["", f"Chosen on the validation split (mean mAcc over the paper's four scenarios): **{chosen}** "
+                      f"({', '.join(f'{s} {100 * val_score(s):.1f}' for s in schemes)}). Everything below is test.", ""]
+    lines += ["## Test split: risk-object identification, mAcc %", ""] + risk_table(rows, "macc")
+    lines += ["", "## Test split: Acc@0.5 %", ""] + risk_table(rows, "acc_50")
+    lines += ["", "## Test split: go/stop accuracy %", ""] + go_stop_table(rows)
+    lines += ["", "## Test split: causal contrast", ""] + contrast_table(rows)
+    lines += ["", "## The paper's numbers (checked against its Table 2 and Table 3)", "",
+              "mAcc %, HDD, per scenario (crossing vehicle / crossing pedestrian / parked vehicle / congestion). "
+              "Copied from the paper's LaTeX source; not comparable with ours (real data, detected boxes, "
+              "InceptionResNet-V2 at 299×299 from ImageNet), shown so that each claim below can be checked.", "",
+              "| Table 2 row (driving model / mask / training with intervention) | CV | CP | PV | C |",
+              "| --- | --- | --- | --- | --- |"]
+    lines += [f"| {k} | " + " | ".join(f"{v:.1f}" for v in vals_) + " |" for k, vals_ in PAPER_TABLE2.items()]
+    lines += ["", "| Table 3 method | CV | CP | PV | C |", "| --- | --- | --- | --- | --- |"]
+    lines += [f"| {k} | " + " | ".join(f"{v:.1f}" for v in vals_) + " |" for k, vals_ in PAPER_TABLE3.items()]
+    t2 = PAPER_TABLE2
+    final = t2["Partial CNN + Object / Conv / TwI (the paper's model)"]
+    no_twi = t2["Partial CNN + Object / Conv / no TwI"]
+    lines += ["", "What the tables say, checked cell by cell:",
+              f"- The paper's model (last Table 2 row) is best in crossing vehicle, crossing pedestrian and parked "
+              f"vehicle and second in congestion ({final[3]:.1f}, behind Partial CNN / RGB / TwI at "
+              f"{t2['Partial CNN / RGB / TwI'][3]:.1f}). Its Acc@0.5 is "
+              + " / ".join(f"{v:.1f}" for v in PAPER_TABLE2_ACC50_FINAL) + ".",
+              "- With the object branch, training with intervention raises mAcc in every scenario: "
+              + ", ".join(f"{a:.1f} → {b:.1f}" for a, b in zip(no_twi, final)) + ". For the partial CNN alone it "
+              "does not always help (conv mask: crossing vehicle 33.6 → 38.5 and pedestrian 16.2 → 19.3 up, parked "
+              "vehicle 29.5 → 28.8 and congestion 78.0 → 77.3 down).",
+              "- Convolution vs RGB mask, with training with intervention: conv higher for crossing vehicle "
+              "(38.5 vs 36.2) and crossing pedestrian (19.3 vs 13.5), RGB higher for parked vehicle (32.4 vs 28.8) "
+              "and congestion (82.6 vs 77.3) — the paper's text. Without it the conv mask is at least as high in "
+              "all four (33.6/33.5, 16.2/16.2, 29.5/29.0, 78.0/73.7).",
+              "- Table 3: the object-level attention selector (36.5 / 21.2 / 20.1 / 8.9) and pixel-level attention "
+              "+ causality test (41.9 / 21.5 / 34.6 / 62.7) are below the paper's model everywhere; random "
+              "selection is 15.1 / 7.1 / 6.4 / 5.5 (mAcc against detections, not our top-1 expectation).", ""]
+    Path(args.out).write_text("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
