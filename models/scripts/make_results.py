@@ -160,8 +160,27 @@ def main() -> None:
                          f"{'–' if w is None else round(w)} |")
         lines += ["", f"Chosen on the validation split (mean mAcc over the paper's four scenarios): **{chosen}** "
                       f"({', '.join(f'{s} {100 * val_score(s):.1f}' for s in schemes)}). Everything below is test.", ""]
-    lines += ["## Test split: risk-object identification, mAcc %", ""] + risk_table(rows, "macc")
-    lines += ["", "## Test split: Acc@0.5 %", ""] + risk_table(rows, "acc_50")
+    lines += ["## Test split: summary", "",
+              "Mean mAcc over the paper's four scenarios (and over all five), go/stop accuracy over every window, and "
+              "the causal gap on all samples: ΔP(go) risk − ΔP(go) non-risk, and ΔP(go) risk − ΔP(go) background "
+              "(both ≈ 0 for a model that cannot tell a cause from a bystander or a hole).", "",
+              "| model | mAcc, 4 scenarios | mAcc, 5 | go/stop | risk − non-risk | risk − background | list-only ΔP(go) risk |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
+    for label, ev in rows:
+        m4 = sum(ev["risk"][sc]["macc"] for sc in PAPER_SCENARIOS) / 4
+        m5 = sum(ev["risk"][sc]["macc"] for sc in SCENARIOS) / 5
+        c = ev["contrast"]["all"]
+        gap = lambda a, b: None if a is None or b is None else a - b  # noqa: E731
+        lines.append(f"| {label} | {pct(m4)} | {pct(m5)} | {pct(ev['go_stop']['all']['accuracy'])} | "
+                     f"{signed(gap(c['d_risk'], c['d_nonrisk']))} | {signed(gap(c['d_risk'], c['d_background']))} | "
+                     f"{signed(c['d_risk_list_only'])} |")
+    lines += ["", "## Test split: risk-object identification, mAcc %", ""] + risk_table(rows, "macc")
+    same = all(abs(ev["risk"][sc]["acc_50"] - ev["risk"][sc]["macc"]) < 1e-12 for _, ev in rows for sc in SCENARIOS)
+    if same:
+        lines += ["", "Acc@0.5, Acc@0.75 and mAcc are equal in every cell here (the candidates are ground-truth "
+                      "tracks: a wrong pick never overlaps a risk box by IoU > 0.5); the JSON files hold all three."]
+    else:
+        lines += ["", "## Test split: Acc@0.5 %", ""] + risk_table(rows, "acc_50")
     lines += ["", "## Test split: go/stop accuracy %", ""] + go_stop_table(rows)
     lines += ["", "## Test split: causal contrast", ""] + contrast_table(rows)
     lines += ["", "## The paper's numbers (checked against its Table 2 and Table 3)", "",
