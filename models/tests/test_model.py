@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 import torch
 import torchvision
@@ -130,3 +131,25 @@ def test_invalid_configs_are_refused_with_the_reason():
         ModelConfig(input_width=100, input_height=96)
     with pytest.raises(ValueError, match="vanilla CNN has no mask"):
         ModelConfig(backbone="vanilla", mask_mode="conv")
+
+
+def test_the_feature_operator_removes_on_the_feature_map_as_the_contract_says(tiny_dataset):
+    """Nothing removed: the feature path equals the ordinary forward pass. An object removed:
+    its feature cells are zeroed (with or without dropping it), which changes the answer."""
+    from causeway_train.batches import WindowSet, cache_frames
+    from causeway_train.dataset import read_dataset
+    from causeway_train.evaluate import intervene
+
+    torch.manual_seed(0)
+    model = tiny_model("partial_cnn_object").eval()
+    ds = read_dataset(tiny_dataset, splits=("train",))
+    clips = ds.clips["train"]
+    ws = WindowSet(clips, cache_frames(clips, 64, 32, ds.manifest, "decode"), ds.manifest, 3, 64, 32)
+    i = next(j for j, w in enumerate(ws.windows) if len(w.track_ids) >= 2)
+    model.encoder.mask_mode = "conv"
+    conv = intervene(model, ws, i, "cpu", [([], []), ([], [0])], [])
+    model.encoder.mask_mode = "feature"
+    feat = intervene(model, ws, i, "cpu", [([], []), ([], [0]), ([0], [0]), ([0], [])], [])
+    assert np.allclose(feat[:2], conv, atol=1e-5)  # no hole: identical; list-only: identical
+    assert abs(feat[3] - feat[0]) > 1e-6  # zeroing the object's cells changes P(go)
+    assert abs(feat[2] - feat[1]) > 1e-6

@@ -72,8 +72,8 @@ def parser() -> argparse.ArgumentParser:
     src.add_argument("--onnx", help="a shipped monolithic graph (its .card.json beside it), e.g. models/causeway-synth-v1.onnx")
     v.add_argument("--data", required=True)
     v.add_argument("--split", default="val", choices=["train", "val", "test"])
-    v.add_argument("--mask-mode", choices=["conv", "rgb"], default=None,
-                   help="removal operator (default: the run's)")
+    v.add_argument("--mask-mode", choices=["conv", "rgb", "feature"], default=None,
+                   help="removal operator (default: the run's); feature = the engine's feature-map operator")
     v.add_argument("--limit-clips", type=int, default=None)
     v.add_argument("--json", default=None, help="also write the numbers to this file")
     v.add_argument("--device", default=None)

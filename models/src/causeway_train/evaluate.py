@@ -26,7 +26,7 @@ from tqdm import tqdm
 
 from .batches import WindowSet, collate, normalise
 from .dataset import STOP, Clip
-from .intervention import erase_box, pool_decoy
+from .intervention import box_pixels, erase_box, pool_decoy
 from .model import DrivingModel, logits_of
 
 IOU_THRESHOLDS = (0.50, 0.55, 0.60, 0.65, 0.70, 0.75, 0.80, 0.85, 0.90, 0.95)
@@ -147,6 +147,8 @@ def intervene(model: DrivingModel, windows: WindowSet, i: int, device, removals:
     the first list in every frame, the second list's objects dropped — then each background
     hole track [T, 4] (input pixels, nothing dropped)."""
     model.eval()
+    if model.encoder.mask_mode == "feature":
+        return _intervene_on_features(model, windows, i, device, removals, decoys)
     w = windows.windows[i]
     boxes = windows.scaled_boxes(w)  # [T, N, 4], input pixels
     frames = torch.from_numpy(np.ascontiguousarray(windows.frames_of(w)))
@@ -168,6 +170,44 @@ def intervene(model: DrivingModel, windows: WindowSet, i: int, device, removals:
                       "boxes": torch.from_numpy(np.ascontiguousarray(boxes)), "label": w.label, "removed": -1})
     batch = collate(items)
     return torch.softmax(_forward(model, batch, device), dim=1)[:, 0].cpu().numpy()
+
+
+@torch.no_grad()
+def _intervene_on_features(model: DrivingModel, windows: WindowSet, i: int, device,
+                           removals: list[tuple[list[int], list[int]]], decoys: list[np.ndarray]) -> np.ndarray:
+    """`intervene` with the engine's `feature` operator (docs/model-contract.md): the encoder
+    sees the whole frames; a removed box zeroes its cells of the feature map (columns
+    floor(x1/s) .. ceil(x2/s) - 1, rows likewise, s = the feature stride) in each frame, the ego
+    feature is the mean of the edited map, and the decoder runs on that."""
+    w = windows.windows[i]
+    boxes = windows.scaled_boxes(w)  # [T, N, 4], input pixels
+    t, n = boxes.shape[:2]
+    frames = normalise(torch.from_numpy(np.ascontiguousarray(windows.frames_of(w))).to(device))  # [T, 3, H, W]
+    ones = torch.ones(t, 1, windows.height, windows.width, device=device)  # [T, 1, H, W]
+    fmap, _ = model.encoder(frames, ones)  # [T, C, h, w]
+    h, wd = fmap.shape[-2:]
+    s = model.cfg.feature_stride
+
+    def edited(tracks: list[np.ndarray]) -> torch.Tensor:
+        out = fmap.clone()  # [T, C, h, w]
+        for track in tracks:
+            for f in range(t):
+                r0, r1, c0, c1 = box_pixels(track[f] / s, wd, h)
+                out[f, :, r0:r1, c0:c1] = 0
+        return out
+
+    maps = [edited([boxes[:, k] for k in masked]) for masked, _ in removals] + [edited([d]) for d in decoys]
+    kept = [[k for k in range(n) if k not in dropped] for _, dropped in removals] + [list(range(n))] * len(decoys)
+    b, m = len(maps), max(1, max(len(k) for k in kept))
+    feature_maps = torch.stack(maps)  # [B, T, C, h, w]
+    ego_features = feature_maps.mean(dim=(3, 4))  # [B, T, C]
+    box_t = torch.zeros(b, t, m, 4, device=device)  # [B, T, M, 4], padded with invalid objects
+    valid = torch.zeros(b, m, device=device)  # [B, M]
+    for j, keep in enumerate(kept):
+        box_t[j, :, : len(keep)] = torch.from_numpy(np.ascontiguousarray(boxes[:, keep])).to(device)
+        valid[j, : len(keep)] = 1.0
+    logits = logits_of(model.decoder(feature_maps, ego_features, box_t, valid))  # [B, 2]
+    return torch.softmax(logits, dim=1)[:, 0].cpu().numpy()
 
 
 def risk_scores(model: DrivingModel, windows: WindowSet, i: int, device) -> np.ndarray:
