@@ -1,7 +1,11 @@
-//! Non-ego agents. Each follows a scripted trajectory that depends on nothing but its own
-//! parameters — not on the ego, not on other agents — so removing one agent changes nothing
-//! else in the world and the counterfactual "the same world without agent k" is well defined.
-//! Trajectories are sampled once on the planner's time grid.
+//! Non-ego agents. Most follow a scripted trajectory that depends on nothing but its own
+//! parameters; a few *react to the ego* ([`Reaction`]): a pedestrian waiting at a zebra who
+//! starts to cross once the ego has stopped for them, a car without right of way that brakes
+//! to its give-way line and goes once the ego has passed. No agent reacts to another agent, so
+//! removing one agent changes the rest of the world only through the ego — and the planner
+//! re-simulates the reactive agents with the ego ([`crate::ego::simulate`]), which keeps the
+//! counterfactual "the same world without agent k" exact. Scripted trajectories are sampled
+//! once on the planner's time grid; reactive ones are realised by the planner run.
 
 use causeway_core::{Category, TrackId};
 
@@ -14,6 +18,7 @@ pub enum Kind {
     Bus,
     Adult,
     Child,
+    Cyclist,
 }
 
 impl Kind {
@@ -21,10 +26,143 @@ impl Kind {
         match self {
             Kind::Car | Kind::Suv | Kind::Bus => Category::Vehicle,
             Kind::Adult | Kind::Child => Category::Pedestrian,
+            Kind::Cyclist => Category::Cyclist,
         }
     }
     pub fn is_vehicle(self) -> bool {
         self.category() == Category::Vehicle
+    }
+    pub fn is_pedestrian(self) -> bool {
+        self.category() == Category::Pedestrian
+    }
+}
+
+/// How an agent responds to the ego. Every reaction reads only the ego's current state
+/// (what another road user can see of it), never another agent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reaction {
+    /// Follows [`Agent::trajectory`] whatever the ego does.
+    Scripted,
+    /// Stands at its start pose (at a zebra's kerb, facing the road) and walks along its
+    /// heading at `speed` for `travel` metres once the ego has stopped before the zebra
+    /// (speed < 0.5 m/s, front behind `zebra_x0`), once the ego's rear has passed `zebra_x1`,
+    /// or at `give_up_s` at the latest.
+    CrossWhenEgoStops {
+        speed: f64,
+        travel: f64,
+        zebra_x0: f64,
+        zebra_x1: f64,
+        give_up_s: f64,
+    },
+    /// Drives along its heading at `speed`; brakes at `decel` to stand with its front
+    /// `stop_travel` metres from its start (its give-way line) and waits there until the ego's
+    /// rear has passed `clear_x` (the far side of the conflict area); then drives on,
+    /// accelerating at 2 m/s².
+    YieldToEgo {
+        speed: f64,
+        decel: f64,
+        stop_travel: f64,
+        clear_x: f64,
+    },
+}
+
+/// The mutable state of a reactive agent during a planner run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReactiveState {
+    pub travelled: f64,
+    pub speed: f64,
+    pub released: bool,
+}
+
+impl ReactiveState {
+    pub fn start(reaction: &Reaction) -> Self {
+        let speed = match reaction {
+            Reaction::YieldToEgo { speed, .. } => *speed,
+            _ => 0.0,
+        };
+        Self {
+            travelled: 0.0,
+            speed,
+            released: false,
+        }
+    }
+
+    /// Advances one step of `dt` given the ego's rear axle `ego_x`, speed and time `t`.
+    pub fn step(&mut self, reaction: &Reaction, ego_x: f64, ego_speed: f64, t: f64, dt: f64) {
+        let ego_front = ego_x + crate::ego::EGO_FRONT;
+        let ego_rear = ego_x - crate::ego::EGO_REAR;
+        match *reaction {
+            Reaction::Scripted => {}
+            Reaction::CrossWhenEgoStops {
+                speed,
+                travel,
+                zebra_x0,
+                zebra_x1,
+                give_up_s,
+            } => {
+                let ego_waits =
+                    ego_speed < 0.5 && ego_front < zebra_x0 + 0.3 && ego_front > zebra_x0 - 30.0;
+                if ego_waits || ego_rear > zebra_x1 || t >= give_up_s {
+                    self.released = true;
+                }
+                if self.released && self.travelled < travel {
+                    self.speed = (self.speed + 1.5 * dt).min(speed);
+                    self.travelled = (self.travelled + self.speed * dt).min(travel);
+                } else {
+                    self.speed = 0.0;
+                }
+            }
+            Reaction::YieldToEgo {
+                speed,
+                decel,
+                stop_travel,
+                clear_x,
+            } => {
+                if ego_rear > clear_x {
+                    self.released = true;
+                }
+                let remaining = stop_travel - self.travelled;
+                let v = self.speed;
+                let target = if self.released || remaining < -0.5 {
+                    speed
+                } else if remaining <= v * v / (2.0 * decel) + v * dt {
+                    0.0
+                } else {
+                    speed
+                };
+                let dv = if target < v {
+                    // Brake exactly onto the line: the needed deceleration, capped.
+                    let need = if remaining > 0.05 {
+                        v * v / (2.0 * remaining)
+                    } else {
+                        decel * 2.0
+                    };
+                    -(need.min(decel * 1.5) * dt).min(v)
+                } else {
+                    (2.0 * dt).min(target - v)
+                };
+                self.speed = (v + dv).max(0.0);
+                if !self.released && remaining <= 0.0 {
+                    self.speed = 0.0;
+                }
+                let mut step = self.speed * dt;
+                if !self.released {
+                    step = step.min(remaining.max(0.0));
+                }
+                self.travelled += step;
+            }
+        }
+    }
+
+    /// The pose this state puts the agent in, from its start pose.
+    pub fn pose(&self, start: Pose) -> Pose {
+        let (c, s) = (start.heading.cos(), start.heading.sin());
+        Pose {
+            x: start.x + c * self.travelled,
+            y: start.y + s * self.travelled,
+            heading: start.heading,
+            speed: self.speed,
+        }
     }
 }
 
@@ -65,6 +203,32 @@ pub struct Motion {
 }
 
 impl Motion {
+    /// Drives at `speed` and brakes at `decel` to stand still after exactly `stop_travel`
+    /// metres (a queue's lead stopping at a line), then stays there.
+    pub fn stop_after(
+        x: f64,
+        y: f64,
+        heading: f64,
+        speed: f64,
+        stop_travel: f64,
+        decel: f64,
+    ) -> Self {
+        let braking = speed * speed / (2.0 * decel);
+        let at_s = ((stop_travel - braking) / speed.max(0.1)).max(0.0);
+        Self {
+            x,
+            y,
+            heading,
+            speed,
+            phases: vec![SpeedPhase {
+                at_s,
+                target: 0.0,
+                accel: decel,
+            }],
+            max_travel_m: Some(stop_travel),
+        }
+    }
+
     pub fn stationary(x: f64, y: f64, heading: f64) -> Self {
         Self {
             x,
@@ -151,7 +315,10 @@ pub struct Agent {
     /// Per-agent walking phase offset, so a group does not move in lockstep.
     pub gait_phase: f64,
     pub hazard_lights: bool,
+    /// For a reactive agent, only its first pose (the start) is read by the planner; after
+    /// the factual run [`crate::clip`] stores the realised trajectory here.
     pub trajectory: Trajectory,
+    pub reaction: Reaction,
 }
 
 impl Agent {

@@ -23,9 +23,16 @@ use crate::scenario::{self, Intent, Spec};
 pub const MAX_ATTEMPTS: u32 = 60;
 /// A track is present in a frame when at least this share of it is visible…
 pub const MIN_VISIBILITY: f32 = 0.25;
-/// …and its box is at least this tall and wide (pixels).
+/// …and its box is at least this tall and wide (pixels at 180 px of image height; the limits
+/// scale with the resolution, see [`min_box`]).
 pub const MIN_BOX_H: f32 = 4.0;
 pub const MIN_BOX_W: f32 = 2.0;
+
+/// The smallest present box, `(w, h)` pixels, for an image `height` pixels tall.
+pub fn min_box(height: u32) -> (f32, f32) {
+    let s = height as f32 / 180.0;
+    (MIN_BOX_W * s, MIN_BOX_H * s)
+}
 
 /// Time grid shared by all clips of a configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -99,10 +106,10 @@ pub struct Accepted {
     pub views: Vec<Vec<AgentView>>,
 }
 
-fn present(v: &AgentView) -> bool {
+fn present(v: &AgentView, min: (f32, f32)) -> bool {
     v.visibility >= MIN_VISIBILITY
-        && v.bbox[3] - v.bbox[1] >= MIN_BOX_H
-        && v.bbox[2] - v.bbox[0] >= MIN_BOX_W
+        && v.bbox[3] - v.bbox[1] >= min.1
+        && v.bbox[2] - v.bbox[0] >= min.0
 }
 
 fn pose_at(run: &EgoRun, k: usize) -> MountPose {
@@ -133,6 +140,7 @@ pub fn try_accept(
     let spf = timing.steps_per_frame;
     let span = (n - 1) * spf;
     let none = vec![false; spec.agents.len()];
+    let mut spec = spec;
     let run = ego::simulate(
         &spec.world,
         &spec.agents,
@@ -141,6 +149,13 @@ pub fn try_accept(
         timing.dt,
         timing.episode_steps,
     );
+    // Reactive agents: what they did in the factual run is what is drawn and recorded (the
+    // planner reads only their start pose, so re-simulations are unaffected).
+    for (a, r) in spec.agents.iter_mut().zip(&run.realised) {
+        if let Some(tr) = r {
+            a.trajectory = tr.clone();
+        }
+    }
     let last_start = timing
         .episode_steps
         .checked_sub(span + 1)
@@ -166,7 +181,8 @@ pub fn try_accept(
         let matches = match (&spec.intent, binding) {
             (Intent::Object(i), Binding::Agent(j)) => *i == j,
             (Intent::Group(g), Binding::Agent(j)) => g.contains(&j),
-            (Intent::Control(_), Binding::Control) => true,
+            // A queue's lead may bind first; the counterfactuals prove the light is the cause.
+            (Intent::Control(_), _) => true,
             _ => false,
         };
         if !matches {
@@ -229,7 +245,14 @@ pub fn try_accept(
             let cf = FrameSeries::from_run(&resim.without(g), &frame_steps);
             let still = cf.stops_within(w0, w1);
             counterfactuals.push((g.clone(), cf, still));
-            risk.is_empty() && !still
+            // Minimal: every member alone still stops the ego (no member is unneeded).
+            let minimal = g.len() <= 2
+                || g.iter().all(|&m| {
+                    let others: Vec<usize> = g.iter().copied().filter(|&o| o != m).collect();
+                    FrameSeries::from_run(&resim.without(&others), &frame_steps)
+                        .stops_within(w0, w1)
+                });
+            risk.is_empty() && !still && minimal
         }
     };
     if !ok {
@@ -257,7 +280,11 @@ pub fn try_accept(
         let seen_in = |c: usize, frames: &[usize]| {
             frames
                 .iter()
-                .filter(|&&f| views[f].iter().any(|v| v.agent == c && present(v)))
+                .filter(|&&f| {
+                    views[f]
+                        .iter()
+                        .any(|v| v.agent == c && present(v, min_box(cam.height)))
+                })
                 .count()
         };
         let visible = match &spec.intent {
@@ -342,7 +369,7 @@ pub fn generate_clip(
             .enumerate()
             .filter_map(|(f, vs)| {
                 vs.iter()
-                    .find(|v| v.agent == ai && present(v))
+                    .find(|v| v.agent == ai && present(v, min_box(cfg.camera.height)))
                     .map(|v| TrackBox {
                         frame: f as u32,
                         bbox: v.bbox.map(r2f),

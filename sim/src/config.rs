@@ -110,6 +110,8 @@ pub struct EgoConfig {
     pub speed_mps: [f64; 2],
     pub max_accel: f64,
     pub comfortable_decel: f64,
+    /// Range of the deceleration a driver stops with at a point (drawn per clip), m/s².
+    pub stop_decel_mps2: [f64; 2],
     pub time_gap_s: [f64; 2],
     pub min_gap_m: f64,
     /// Time-to-conflict horizon for yielding, seconds.
@@ -131,9 +133,9 @@ impl Default for ClipConfig {
     fn default() -> Self {
         Self {
             fps: 3.0,
-            frames: 12,
+            frames: 30,
             sim_dt_s: 0.05,
-            episode_s: 12.0,
+            episode_s: 24.0,
             onset_frame_min: 3,
             onset_frame_max: 6,
         }
@@ -159,7 +161,7 @@ impl Default for CameraConfig {
         Self {
             width: 320,
             height: 180,
-            hfov_deg: 90.0,
+            hfov_deg: 75.0,
             height_m: 1.4,
             pitch_deg: 2.0,
             forward_m: 1.6,
@@ -223,6 +225,7 @@ impl Default for EgoConfig {
             speed_mps: [8.0, 13.0],
             max_accel: 1.5,
             comfortable_decel: 2.0,
+            stop_decel_mps2: [2.2, 3.2],
             time_gap_s: [1.0, 1.8],
             min_gap_m: 2.0,
             yield_horizon_s: 3.0,
@@ -419,6 +422,12 @@ impl SimConfig {
             "ego.comfortable_decel must be in (0.5, 8]"
         );
         anyhow::ensure!(
+            e.stop_decel_mps2[0] >= 1.0
+                && e.stop_decel_mps2[0] <= e.stop_decel_mps2[1]
+                && e.stop_decel_mps2[1] <= 6.0,
+            "ego.stop_decel_mps2 must be [min, max] within [1, 6]"
+        );
+        anyhow::ensure!(
             e.time_gap_s[0] > 0.0 && e.time_gap_s[0] <= e.time_gap_s[1] && e.time_gap_s[1] <= 5.0,
             "ego.time_gap_s must be [min, max] within (0, 5]"
         );
@@ -459,25 +468,29 @@ pub const DEFAULT_CONFIG_TOML: &str = r#"# causeway-sim configuration. Every fie
 
 [clip]
 fps = 3.0              # frames per second (the paper samples HDD at 3 fps)
-frames = 12            # frames per clip (12 at 3 fps = 4 s)
+frames = 30            # frames per clip (30 at 3 fps = 10 s: room for a full stop and a restart)
 sim_dt_s = 0.05        # planner step target; the real step divides 1/fps exactly
-episode_s = 12.0       # length of the simulated episode each clip is cut from, seconds
+episode_s = 24.0       # length of the simulated episode each clip is cut from, seconds
 onset_frame_min = 3    # the go→stop change happens at a frame in [min, max], so stop clips
 onset_frame_max = 6    # have go frames before it and ≥ 3 stop frames after it
 
 [scenario_mix]         # relative weights of the scenarios (0 disables one)
-crossing_vehicle = 1.0     # a car crosses at an intersection, the ego yields
-crossing_pedestrian = 1.0  # a pedestrian on a crosswalk, the ego yields
+crossing_vehicle = 1.0     # a car from the right crosses an uncontrolled junction, the ego
+                           # yields; often a car from the left on a collision course gives way
+crossing_pedestrian = 1.0  # a pedestrian waiting at a zebra kerb (crosses once the ego stopped),
+                           # stepping out from behind a van, or crossing; see docs/scenarios.md
 parked_vehicle = 1.0       # a car double-parked in the ego lane, the ego slows and deviates
-congestion = 1.0           # the lead vehicle slows down and stops
-go = 1.0                   # no interaction, only distractors
-stop_no_object = 0.5       # red light or stop sign, no object is the cause
-multi_cause = 0.5          # a group of pedestrians: only removing the whole group frees the ego
+congestion = 1.0           # the lead vehicle brakes (brake lights) and stops, often in a queue
+go = 1.0                   # no interaction, only distractors (incl. cars that give way)
+stop_no_object = 0.5       # red light or stop sign (often queued behind a lead at the light)
+multi_cause = 0.5          # pedestrians crossing one after another: only removing the whole
+                           # group frees the ego, and the group is minimal
 
 [camera]               # pinhole dash camera on the ego
 width = 320            # image size, pixels
 height = 180
-hfov_deg = 90.0        # horizontal field of view, degrees (60–100 for dash cams)
+hfov_deg = 75.0        # horizontal field of view, degrees (60–100 for dash cams); at 75° and
+                       # 320 px a 1.2 m child at 20 m is 12.5 px tall, a lit 0.3 m lamp at 30 m 2 px
 height_m = 1.4         # optical centre above the road, metres
 pitch_deg = 2.0        # downward pitch, degrees
 forward_m = 1.6        # ahead of the ego's rear axle, metres
@@ -520,9 +533,11 @@ yellow = 0.02
 speed_mps = [8.0, 13.0]    # desired cruising speed range, m/s
 max_accel = 1.5            # IDM maximum acceleration, m/s²
 comfortable_decel = 2.0    # IDM comfortable deceleration, m/s²
+stop_decel_mps2 = [2.2, 3.2]  # a driver carries on until stopping at a point needs this much
+                              # (drawn per clip), then brakes; also IDM's braking term
 time_gap_s = [1.0, 1.8]    # IDM desired time gap range, s
 min_gap_m = 2.0            # IDM minimum gap, m
-yield_horizon_s = 3.0      # yield to agents inside the ego's path within this time
+yield_horizon_s = 3.0      # yield to agents perceived (constant velocity) to enter the path within this time
 reaction_threshold = 0.4   # a constraint taking ≥ this off the free acceleration (m/s²) = stop
 
 [detections]           # --detections: noisy detector output without track ids

@@ -1,11 +1,11 @@
 //! Writing a whole data set in the `causeway_core::io` layout: scenario assignment, splits,
 //! parallel clip generation, the manifest.
 //!
-//! Scenario counts are the largest-remainder split of the clip count by the configured
-//! weights, shuffled over clip indices with the seed; splits are 70/15/15 within each
-//! scenario (stratified), by the order of its clips. Both depend only on (seed, config,
-//! clip count), so the data set is reproducible byte for byte and clips can be generated in
-//! any order.
+//! Scenarios are dealt in shuffled blocks that each hold the configured mix, so clip `i`'s
+//! scenario — and with its own RNG stream, the whole clip — is a function of (seed, config,
+//! i): a small data set is a prefix of a large one. Splits are 70/15/15 within each scenario
+//! (stratified), by the order of its clips (they depend on the clip count, clips do not). The
+//! data set is reproducible byte for byte and clips can be generated in any order.
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -65,19 +65,24 @@ impl std::fmt::Display for Summary {
     }
 }
 
-/// The scenario of every clip index.
+/// The scenario of every clip index. Clips come in blocks of [`scenario_block_len`]: each
+/// block holds every scenario in the configured proportion (largest remainder over the
+/// block), shuffled with (seed, block index). Clip `i`'s scenario therefore depends on
+/// (seed, config, i) only — never on the clip count — so a small data set is a prefix of a
+/// large one, clip for clip.
 pub fn assign_scenarios(clips: usize, seed: u64, config: &SimConfig) -> Vec<Scenario> {
     let weights: Vec<f64> = Scenario::ALL
         .iter()
         .map(|s| config.scenario_mix.weight(*s))
         .collect();
+    let block = scenario_block_len(&weights);
     let total: f64 = weights.iter().sum();
-    let exact: Vec<f64> = weights.iter().map(|w| w / total * clips as f64).collect();
-    let mut counts: Vec<usize> = exact.iter().map(|e| e.floor() as usize).collect();
+    let exact: Vec<f64> = weights.iter().map(|w| w / total * block as f64).collect();
+    let mut counts: Vec<usize> = exact.iter().map(|e| (e + 1e-9).floor() as usize).collect();
     let mut order: Vec<usize> = (0..weights.len()).collect();
     // Largest remainder first; ties by scenario order (stable sort).
     order.sort_by(|&a, &b| (exact[b] - exact[b].floor()).total_cmp(&(exact[a] - exact[a].floor())));
-    let mut left = clips - counts.iter().sum::<usize>();
+    let mut left = block.saturating_sub(counts.iter().sum::<usize>());
     for &i in &order {
         if left == 0 {
             break;
@@ -87,13 +92,35 @@ pub fn assign_scenarios(clips: usize, seed: u64, config: &SimConfig) -> Vec<Scen
             left -= 1;
         }
     }
-    let mut list: Vec<Scenario> = Scenario::ALL
+    let template: Vec<Scenario> = Scenario::ALL
         .iter()
         .zip(&counts)
         .flat_map(|(s, &n)| std::iter::repeat_n(*s, n))
         .collect();
-    list.shuffle(&mut clip::clip_rng(seed, 0, 2));
+    let mut list = Vec::with_capacity(clips + block);
+    let mut b = 0;
+    while list.len() < clips {
+        let mut this = template.clone();
+        this.shuffle(&mut clip::clip_rng(seed, b, 2));
+        list.extend(this);
+        b += 1;
+    }
+    list.truncate(clips);
     list
+}
+
+/// The smallest block (≤ 60 clips) in which every scenario's share is a whole number of
+/// clips; 60 when the weights have no such block.
+pub fn scenario_block_len(weights: &[f64]) -> usize {
+    let total: f64 = weights.iter().sum();
+    (1..=60)
+        .find(|&n| {
+            weights.iter().all(|w| {
+                let e = w / total * n as f64;
+                (e - e.round()).abs() < 1e-6
+            })
+        })
+        .unwrap_or(60)
 }
 
 /// 70/15/15 per scenario; with at least 3 clips of a scenario every split gets one.
@@ -130,6 +157,16 @@ pub fn split(scenarios: &[Scenario]) -> Splits {
     splits
 }
 
+/// The benchmark generation of the simulator: v2 is the perceptive planner with reactive
+/// agents, real stops and scenarios that separate causal from collision risk.
+pub const BENCHMARK: &str = "v2";
+
+/// `generator.version` of `dataset.json`: the crate version and the benchmark generation,
+/// e.g. `0.1.0+v2` (semver build metadata, so it still reads as the crate version).
+pub fn generator_version() -> String {
+    format!("{}+{BENCHMARK}", env!("CARGO_PKG_VERSION"))
+}
+
 /// The manifest of a data set whose clip `i` has scenario `scenarios[i]`.
 pub fn manifest(seed: u64, config: &SimConfig, scenarios: &[Scenario]) -> DatasetManifest {
     DatasetManifest {
@@ -145,7 +182,7 @@ pub fn manifest(seed: u64, config: &SimConfig, scenarios: &[Scenario]) -> Datase
         splits: split(scenarios),
         generator: Some(Generator {
             name: "causeway-sim".to_string(),
-            version: env!("CARGO_PKG_VERSION").to_string(),
+            version: generator_version(),
             seed,
             config: config.to_json(),
         }),

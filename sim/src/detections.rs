@@ -23,6 +23,8 @@ pub fn detect(
     rng: &mut ChaCha8Rng,
 ) -> Detections {
     let (w, h) = (f64::from(width), f64::from(height));
+    // Pixel sizes are defined at 180 px of image height and scale with the resolution.
+    let px = h / 180.0;
     let frames = clip
         .frames
         .iter()
@@ -36,7 +38,7 @@ pub fn detect(
                     f64::from(b.bbox[2] - b.bbox[0]),
                     f64::from(b.bbox[3] - b.bbox[1]),
                 );
-                let small = (12.0 / bh.max(1.0)).min(1.0) * 0.25;
+                let small = (12.0 * px / bh.max(1.0)).min(1.0) * 0.25;
                 let hidden = (1.0 - f64::from(b.visibility)) * 0.35;
                 if rng.random::<f64>() < (cfg.miss_rate + small + hidden).min(0.95) {
                     continue;
@@ -65,7 +67,7 @@ pub fn detect(
             }
             let fp_count = poisson(rng, cfg.false_positives_per_frame);
             for _ in 0..fp_count {
-                let bh = rng.random_range(6.0..40.0_f64);
+                let bh = rng.random_range(6.0 * px..40.0 * px);
                 let ped = rng.random::<f64>() < 0.4;
                 let bw = if ped {
                     bh * 0.4

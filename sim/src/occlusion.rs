@@ -9,7 +9,12 @@
 
 use crate::render::{Owner, Scene};
 
-const CELL: u32 = 2;
+/// Grid cell size at 180 px of image height; it scales with the resolution.
+const CELL_AT_180: f64 = 2.0;
+
+fn cell_size(height: u32) -> u32 {
+    ((CELL_AT_180 * f64::from(height) / 180.0).round() as u32).max(1)
+}
 
 /// One agent's image-space appearance in a frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,7 +27,7 @@ pub struct AgentView {
 
 /// Calls `f` with every grid cell whose centre lies inside the convex `hull`, row by row:
 /// each row of a convex polygon is one span, found from the edges crossing the row centre.
-fn hull_cells(hull: &[(f64, f64)], gw: u32, gh: u32, mut f: impl FnMut(usize)) {
+fn hull_cells(hull: &[(f64, f64)], cell: u32, gw: u32, gh: u32, mut f: impl FnMut(usize)) {
     let n = hull.len();
     if n < 3 {
         return;
@@ -32,7 +37,7 @@ fn hull_cells(hull: &[(f64, f64)], gw: u32, gh: u32, mut f: impl FnMut(usize)) {
         y0 = y0.min(y);
         y1 = y1.max(y);
     }
-    let c = f64::from(CELL);
+    let c = f64::from(cell);
     let gy0 = ((y0 / c - 0.5).ceil().max(0.0)) as u32;
     let gy1 = ((y1 / c - 0.5).floor().min(f64::from(gh) - 1.0)).max(-1.0) as i64;
     for gy in gy0 as i64..=gy1 {
@@ -64,11 +69,12 @@ fn hull_cells(hull: &[(f64, f64)], gw: u32, gh: u32, mut f: impl FnMut(usize)) {
 
 /// Boxes and visibility of every agent that projects into the image.
 pub fn agent_views(scene: &Scene) -> Vec<AgentView> {
-    let gw = scene.width.div_ceil(CELL);
-    let gh = scene.height.div_ceil(CELL);
+    let cell = cell_size(scene.height);
+    let gw = scene.width.div_ceil(cell);
+    let gh = scene.height.div_ceil(cell);
     let mut grid = vec![u32::MAX; (gw * gh) as usize];
     for (n, item) in scene.items.iter().enumerate() {
-        hull_cells(&item.hull, gw, gh, |i| grid[i] = n as u32);
+        hull_cells(&item.hull, cell, gw, gh, |i| grid[i] = n as u32);
     }
     let (w, h) = (scene.width as f64, scene.height as f64);
     let mut out = Vec::new();
@@ -91,7 +97,7 @@ pub fn agent_views(scene: &Scene) -> Vec<AgentView> {
             continue;
         }
         let (mut total, mut seen) = (0u32, 0u32);
-        hull_cells(&item.hull, gw, gh, |i| {
+        hull_cells(&item.hull, cell, gw, gh, |i| {
             total += 1;
             if grid[i] == n as u32 {
                 seen += 1;

@@ -41,6 +41,8 @@ pub struct LightTiming {
     /// already red at the start).
     pub yellow_at_s: Option<f64>,
     pub yellow_s: f64,
+    /// When the light turns green again after red, seconds (`None`: it stays red).
+    pub green_at_s: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -56,6 +58,7 @@ impl LightTiming {
             None => LightState::Green,
             Some(y) if t < y => LightState::Green,
             Some(y) if t < y + self.yellow_s => LightState::Yellow,
+            Some(_) if self.green_at_s.is_some_and(|g| t >= g) => LightState::Green,
             Some(_) => LightState::Red,
         }
     }

@@ -1,12 +1,28 @@
-//! Same seed and config → byte-identical data sets, whatever the thread scheduling.
+//! Same seed and config → byte-identical data sets, whatever the thread count; a small data
+//! set is a prefix of a large one.
 
 mod common;
 
 use causeway_sim::{GenerateOptions, generate};
 
+/// Generates a data set on a dedicated rayon pool of `threads` threads.
+fn generate_on(
+    threads: usize,
+    dir: &std::path::Path,
+    clips: usize,
+    seed: u64,
+    opts: GenerateOptions,
+) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    pool.install(|| generate(dir, clips, seed, &common::small_config(), opts))
+        .expect("generates");
+}
+
 #[test]
-fn the_same_seed_and_config_give_byte_identical_datasets() {
-    let cfg = common::small_config();
+fn two_runs_on_different_thread_counts_give_byte_identical_datasets() {
     let a = tempfile::tempdir().expect("temp dir");
     let b = tempfile::tempdir().expect("temp dir");
     let opts = GenerateOptions {
@@ -14,8 +30,9 @@ fn the_same_seed_and_config_give_byte_identical_datasets() {
         detections: true,
         progress: false,
     };
-    generate(a.path(), 10, 42, &cfg, opts).expect("first run");
-    generate(b.path(), 10, 42, &cfg, opts).expect("second run");
+    // One thread generates the clips in index order; three interleave them.
+    generate_on(1, a.path(), 8, 42, opts);
+    generate_on(3, b.path(), 8, 42, opts);
     let fa = common::all_files(a.path());
     let fb = common::all_files(b.path());
     assert_eq!(
@@ -38,6 +55,28 @@ fn the_same_seed_and_config_give_byte_identical_datasets() {
 }
 
 #[test]
+fn a_small_dataset_is_a_prefix_of_a_large_one() {
+    let small = tempfile::tempdir().expect("temp dir");
+    let large = tempfile::tempdir().expect("temp dir");
+    generate_on(2, small.path(), 4, 8, GenerateOptions::default());
+    generate_on(2, large.path(), 13, 8, GenerateOptions::default());
+    let fs = common::all_files(small.path());
+    let fl = common::all_files(large.path());
+    let clip_files: Vec<_> = fs.keys().filter(|p| p.starts_with("clips")).collect();
+    assert!(clip_files.len() >= 4 * 2, "clip.json and frames of 4 clips");
+    for path in clip_files {
+        assert!(
+            fl.get(path) == fs.get(path),
+            "{} differs between the 4-clip and the 13-clip set",
+            path.display()
+        );
+    }
+    let scenarios_small = causeway_sim::dataset::assign_scenarios(4, 8, &common::small_config());
+    let scenarios_large = causeway_sim::dataset::assign_scenarios(13, 8, &common::small_config());
+    assert_eq!(scenarios_small[..], scenarios_large[..4]);
+}
+
+#[test]
 fn a_different_seed_gives_a_different_dataset() {
     let cfg = common::small_config();
     let a = tempfile::tempdir().expect("temp dir");
@@ -49,16 +88,4 @@ fn a_different_seed_gives_a_different_dataset() {
         common::all_files(a.path())[clip],
         common::all_files(b.path())[clip]
     );
-}
-
-#[test]
-fn a_clip_does_not_depend_on_how_many_clips_are_generated() {
-    // Per-clip RNG streams: clip 1 of a 2-clip set equals clip 1 of a 4-clip set when its
-    // scenario is the same; checked through the library, not the scenario shuffle.
-    let cfg = common::small_config();
-    let s = causeway_core::Scenario::CrossingPedestrian;
-    let one = causeway_sim::clip::generate_clip(&cfg, 5, 1, s, Default::default()).expect("clip");
-    let two = causeway_sim::clip::generate_clip(&cfg, 5, 1, s, Default::default()).expect("clip");
-    assert_eq!(one.clip, two.clip);
-    assert_eq!(one.jpegs, two.jpegs);
 }

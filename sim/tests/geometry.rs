@@ -54,6 +54,7 @@ fn car(id: u32, x: f64, y: f64, length: f64, width: f64, height: f64) -> Agent {
         gait_phase: 0.0,
         hazard_lights: false,
         trajectory: Motion::stationary(x, y, 0.0).sample(0.05, 10),
+        reaction: causeway_sim::agents::Reaction::Scripted,
     }
 }
 

@@ -15,7 +15,7 @@ fn behaviours_without(acc: &Accepted, removed: &[usize]) -> Vec<Behaviour> {
     for &i in removed {
         mask[i] = true;
     }
-    let dt = 1.0 / (3.0 * 7.0);
+    let dt = causeway_sim::clip::Timing::new(&common::small_config()).dt;
     let run = ego::simulate(
         &acc.spec.world,
         &acc.spec.agents,

@@ -3,6 +3,9 @@
 //!
 //! - [`random`]: a reproducible coin per track, the floor every method must beat.
 //! - [`range`]: the nearest object is the risk object.
+//! - [`position`]: a rule of thumb on category and position (a pedestrian on the roadway,
+//!   else a crossing vehicle, else the car in the lane) — the shortcut a benchmark must not
+//!   reward.
 //! - [`ttc`]: the object with the shortest time to collision under constant velocities is the
 //!   risk object. This is the *collision-based* definition of risk that the paper argues
 //!   against: it asks "what would hit the ego?", not "what made the driver stop?", so it misses a
@@ -20,10 +23,12 @@
 
 use causeway_core::{Clip, Frame, Track, TrackId, TrackScore, WindowRef, WindowResult};
 
+pub mod position;
 pub mod random;
 pub mod range;
 pub mod ttc;
 
+pub use position::{PositionParams, position, position_with};
 pub use random::{random, random_seeded};
 pub use range::range;
 pub use ttc::{TtcParams, ttc, ttc_with};

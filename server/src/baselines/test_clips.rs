@@ -54,6 +54,16 @@ pub fn moving(id: u32, x_m: f64, y_m: f64, heading_rad: f64, speed_mps: f64) -> 
     vehicle(id, x_m, y_m, heading_rad, speed_mps)
 }
 
+/// A pedestrian at `(x, y)` at frame 0, walking at `speed` along `heading`.
+pub fn pedestrian(id: u32, x_m: f64, y_m: f64, heading_rad: f64, speed_mps: f64) -> TestAgent {
+    let mut a = vehicle(id, x_m, y_m, heading_rad, speed_mps);
+    a.start.category = Category::Pedestrian;
+    a.start.length_m = 0.35;
+    a.start.width_m = 0.5;
+    a.start.height_m = 1.7;
+    a
+}
+
 impl TestAgent {
     pub fn visible(mut self, frames: Range<u32>) -> Self {
         self.visible = frames;

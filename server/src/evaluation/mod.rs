@@ -55,6 +55,11 @@ pub const BASELINES: &[Baseline] = &[
         run: crate::baselines::ttc,
         oracle_state: true,
     },
+    Baseline {
+        name: "position",
+        run: crate::baselines::position,
+        oracle_state: true,
+    },
 ];
 
 /// What to evaluate.

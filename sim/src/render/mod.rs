@@ -7,6 +7,7 @@
 mod models;
 mod scene;
 
+pub(crate) use scene::segment_hits_rect;
 pub use scene::{Owner, Scene, build_scene};
 
 use tiny_skia::{

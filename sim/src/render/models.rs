@@ -155,7 +155,13 @@ const GLASS: Rgb = [0.09, 0.11, 0.14];
 const TYRE: Rgb = [0.04, 0.04, 0.045];
 
 /// A vehicle; returns its shapes and silhouette hull.
-pub(crate) fn vehicle(proj: &Proj, a: &Agent, p: Pose) -> (Vec<Shape>, Vec<(f64, f64)>) {
+/// `braking`: the brake lights are lit (decelerating, or held standing in traffic).
+pub(crate) fn vehicle(
+    proj: &Proj,
+    a: &Agent,
+    p: Pose,
+    braking: bool,
+) -> (Vec<Shape>, Vec<(f64, f64)>) {
     let mut out = Vec::with_capacity(24);
     let dist = proj.distance(p.x, p.y);
     let (l, w, h) = (a.length, a.width, a.height);
@@ -187,7 +193,9 @@ pub(crate) fn vehicle(proj: &Proj, a: &Agent, p: Pose) -> (Vec<Shape>, Vec<(f64,
         _ => col,
     });
     // Lights and grille on whichever end faces the camera.
-    let tail = if a.hazard_lights {
+    let tail = if braking {
+        BRAKE_LAMP
+    } else if a.hazard_lights {
         [1.0, 0.55, 0.08]
     } else {
         [0.55, 0.04, 0.04]
@@ -197,7 +205,15 @@ pub(crate) fn vehicle(proj: &Proj, a: &Agent, p: Pose) -> (Vec<Shape>, Vec<(f64,
         if !proj.faces_camera([ex, ey, 0.5], n) {
             continue;
         }
-        let lamp_z = (body_top - 0.28, body_top - 0.1);
+        let lit_brakes = end < 0.0 && braking;
+        // Brake lights are larger and self-luminous (not dimmed at dusk), so they read at
+        // a distance.
+        let lamp_z = if lit_brakes {
+            (body_top - 0.36, body_top - 0.06)
+        } else {
+            (body_top - 0.28, body_top - 0.1)
+        };
+        let lamp_w = if lit_brakes { 0.3 } else { 0.16 };
         for side in [1.0, -1.0] {
             let off = side * (w / 2.0 - 0.24);
             let q = face_rect(
@@ -205,11 +221,16 @@ pub(crate) fn vehicle(proj: &Proj, a: &Agent, p: Pose) -> (Vec<Shape>, Vec<(f64,
                 ey + left[1] * off,
                 left,
                 n,
-                0.16,
+                lamp_w,
                 lamp_z.0,
                 lamp_z.1,
             );
-            proj.push_poly(&mut out, &q, proj.haze(proj.light.lit(lamp), dist), 1.0);
+            let colour = if lit_brakes {
+                lamp
+            } else {
+                proj.haze(proj.light.lit(lamp), dist)
+            };
+            proj.push_poly(&mut out, &q, colour, 1.0);
         }
         if end > 0.0 && a.kind != Kind::Bus {
             let q = face_rect(ex, ey, left, n, w * 0.22, clearance + 0.12, lamp_z.0 - 0.02);
@@ -410,6 +431,12 @@ pub(crate) fn tree(proj: &Proj, t: &Tree) -> (Vec<Shape>, Vec<(f64, f64)>) {
     (out, convex_hull(hull_pts))
 }
 
+/// A lit brake lamp.
+pub const BRAKE_LAMP: [f32; 3] = [1.0, 0.08, 0.06];
+
+/// Radius of a signal lamp, metres.
+pub const LAMP_RADIUS_M: f64 = 0.15;
+
 /// A signal facing −x (towards the approaching ego), its head at `z_head`.
 pub(crate) fn traffic_light(
     proj: &Proj,
@@ -421,7 +448,7 @@ pub(crate) fn traffic_light(
     let dist = proj.distance(x, y);
     let pole = box_corners(x, y, 0.0, 0.14, 0.14, 0.0, 4.6);
     proj.push_box(&mut out, &pole, 0.0, dist, |_| [0.2, 0.2, 0.22]);
-    let head = box_corners(x - 0.1, y, 0.0, 0.25, 0.36, 3.6, 4.6);
+    let head = box_corners(x - 0.1, y, 0.0, 0.25, 0.44, 3.5, 4.7);
     proj.push_box(&mut out, &head, 0.0, dist, |_| [0.08, 0.08, 0.08]);
     for (i, (lamp, on)) in [
         ([1.0, 0.12, 0.08], state == LightState::Red),
@@ -431,11 +458,12 @@ pub(crate) fn traffic_light(
     .into_iter()
     .enumerate()
     {
-        let z = 4.4 - 0.3 * i as f64;
+        let z = 4.45 - 0.36 * i as f64;
         let c = proj.cam.to_cam(proj.pose, [x - 0.24, y, z]);
         if c[2] > crate::camera::NEAR_M && proj.eye[0] < x {
             let (u, v) = proj.cam.project(c);
-            let r = 0.11 * proj.cam.fy / c[2];
+            // 0.3 m lamps (the common 300 mm signal head).
+            let r = LAMP_RADIUS_M * proj.cam.fy / c[2];
             // A lit lamp stays bright at dusk: it is a light source.
             let colour = if on { lamp } else { scale(lamp, 0.18) };
             out.push(Shape::Circle {

@@ -45,7 +45,7 @@ fn ground_quad(x0: f64, x1: f64, y0: f64, y1: f64) -> [[f64; 3]; 4] {
 }
 
 /// Segment–rectangle intersection in the ground plane (slab method).
-fn segment_hits_rect(a: (f64, f64), b: (f64, f64), r: (f64, f64, f64, f64)) -> bool {
+pub(crate) fn segment_hits_rect(a: (f64, f64), b: (f64, f64), r: (f64, f64, f64, f64)) -> bool {
     let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
     for (p, d, lo, hi) in [(a.0, b.0 - a.0, r.0, r.1), (a.1, b.1 - a.1, r.2, r.3)] {
         if d.abs() < 1e-12 {
@@ -226,7 +226,17 @@ pub fn build_scene(
                 let travelled = ((p.x - p0.x).powi(2) + (p.y - p0.y).powi(2)).sqrt();
                 models::pedestrian(&proj, a, p, travelled)
             }
-            _ => models::vehicle(&proj, a, p),
+            _ => {
+                // Brake lights: decelerating, or standing after having driven (in traffic,
+                // not parked).
+                let before = a.trajectory.at(step.saturating_sub(1));
+                let braking = before.speed - p.speed > 0.01
+                    || (p.speed < 0.05
+                        && a.trajectory.poses[..step.min(a.trajectory.poses.len())]
+                            .iter()
+                            .any(|q| q.speed > 0.5));
+                models::vehicle(&proj, a, p, braking)
+            }
         };
         items.push(Item {
             owner: Owner::Agent(idx),

@@ -64,6 +64,7 @@ impl<'a> Builder<'a> {
             initial_speed: v0,
             max_accel: e.max_accel,
             comfortable_decel: e.comfortable_decel,
+            stop_decel: rng.random_range(e.stop_decel_mps2[0]..=e.stop_decel_mps2[1]),
             time_gap: rng.random_range(e.time_gap_s[0]..=e.time_gap_s[1]),
             min_gap: e.min_gap_m,
             yield_horizon_s: e.yield_horizon_s,
@@ -160,7 +161,11 @@ impl<'a> Builder<'a> {
     pub fn add_pedestrian(&mut self, child: Option<bool>, motion: Motion, role: Role) -> usize {
         let child = child.unwrap_or_else(|| self.chance(self.cfg.appearance.child_share));
         let (kind, width, height) = if child {
-            (Kind::Child, self.uniform(0.33, 0.4), self.uniform(1.1, 1.3))
+            (
+                Kind::Child,
+                self.uniform(0.33, 0.4),
+                self.uniform(1.2, 1.35),
+            )
         } else {
             (
                 Kind::Adult,
@@ -199,6 +204,7 @@ impl<'a> Builder<'a> {
             gait_phase,
             hazard_lights: false,
             trajectory: motion.sample(self.dt, self.steps),
+            reaction: crate::agents::Reaction::Scripted,
         });
         self.roles.push(role);
         self.agents.len() - 1
@@ -437,7 +443,8 @@ impl<'a> Builder<'a> {
                 let x = i.x + sx * (hr + road.sidewalk_w / 2.0);
                 let y0 = sy * self.uniform(hr + 3.0, 30.0);
                 let heading = if sy > 0.0 { -FRAC_PI_2 } else { FRAC_PI_2 };
-                let travel = (y0.abs() - hr - 0.6).max(0.0);
+                // They stop short of the kerb (not "at the kerb"): waiting to cross the cross street.
+                let travel = (y0.abs() - hr - 1.4).max(0.0);
                 let v = self.uniform(1.0, 1.5);
                 let mut m = Motion::constant(x, y0, heading, v);
                 m.max_travel_m = Some(travel);
@@ -663,5 +670,73 @@ impl<'a> Builder<'a> {
             noise: l.noise as f32,
             noise_seed: self.rng.random(),
         }
+    }
+}
+
+/// Distractors in the same roles as causes, so that no position or category rule is the
+/// answer (benchmark v2).
+impl Builder<'_> {
+    /// A pedestrian on the roadway who is not in the ego's way: standing or strolling in the
+    /// parking strip on the ego's side between `x_lo` and `x_hi`, where the ego passes by.
+    pub fn roadway_bystander(&mut self, world: &World, x_lo: f64, x_hi: f64) -> Option<usize> {
+        let hr = world.road.half_road();
+        let x = self.uniform(x_lo, x_hi);
+        if world
+            .crosswalks
+            .iter()
+            .any(|c| x > c.x0 - 1.5 && x < c.x1 + 1.5)
+            || world
+                .intersection
+                .is_some_and(|i| (x - i.x).abs() < hr + CROSSWALK_DEPTH + 1.0)
+        {
+            return None;
+        }
+        let y = -hr + self.uniform(0.5, 1.1);
+        let m = if self.chance(0.5) {
+            Motion::stationary(x, y, self.uniform(-PI, PI))
+        } else {
+            let heading = if self.chance(0.5) { 0.0 } else { PI };
+            let mut m = Motion::constant(x, y, heading, self.uniform(0.7, 1.2));
+            m.max_travel_m = Some(self.uniform(4.0, 12.0));
+            m
+        };
+        Some(self.add_pedestrian(None, m, Role::Distractor))
+    }
+
+    /// A pedestrian standing at the kerb of crosswalk `c` who does not mean to cross: facing
+    /// along the sidewalk (waiting for someone), the same place as a waiting crosser.
+    pub fn kerb_loiterer(&mut self, c: Crosswalk, right_side: bool) -> usize {
+        let hr = self.road.half_road();
+        let side = if right_side { -1.0 } else { 1.0 };
+        let x = self.uniform(c.x0 + 0.3, c.x1 - 0.3);
+        let y = side * (hr + self.uniform(0.3, 0.8));
+        let heading = if self.chance(0.5) { 0.0 } else { PI } + self.uniform(-0.3, 0.3);
+        self.add_pedestrian(None, Motion::stationary(x, y, heading), Role::Distractor)
+    }
+
+    /// A car from the ego's left on the cross street at `xi` (it must give way) on a
+    /// constant-velocity collision course: at its current speed its front would enter the
+    /// ego's lane at `t_course`. It brakes to its give-way line and waits for the ego.
+    pub fn yielding_cross_car(&mut self, xi: f64, t_course: f64) -> usize {
+        let kind = self.distractor_vehicle_kind();
+        let idx = self.add_vehicle(kind, Motion::stationary(0.0, 0.0, 0.0), Role::Distractor);
+        let (l, w) = (self.agents[idx].length, self.agents[idx].width);
+        let hr = self.road.half_road();
+        let (_, band_hi) = self.ego_band();
+        let speed = self.uniform(7.0, 10.0);
+        let decel = self.uniform(1.6, 2.4);
+        let y_stop = hr + CROSSWALK_DEPTH + 1.0 + l / 2.0;
+        let braking = speed * speed / (2.0 * decel);
+        let y0 = (band_hi + l / 2.0 + speed * t_course).max(y_stop + braking + 3.0);
+        let x = xi - self.road.lane_w / 2.0;
+        self.agents[idx].trajectory =
+            Motion::stationary(x, y0, -FRAC_PI_2).sample(self.dt, self.steps);
+        self.agents[idx].reaction = crate::agents::Reaction::YieldToEgo {
+            speed,
+            decel,
+            stop_travel: y0 - y_stop,
+            clear_x: x + w / 2.0 + 1.0,
+        };
+        idx
     }
 }

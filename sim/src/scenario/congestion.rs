@@ -1,5 +1,8 @@
-//! The lead vehicle in the ego's lane slows down and stops (a jam ahead); the ego follows
-//! it down by car-following.
+//! The lead vehicle in the ego's lane brakes (brake lights lit) and stops or crawls — often
+//! behind a queue already standing further ahead; the ego follows it down by car-following
+//! and waits behind it. The cars of the queue are in-lane vehicles too, but hidden behind
+//! the lead and never what the ego reacts to. A pedestrian may stand on the roadway in the
+//! parking strip, off the ego's path.
 
 use crate::agents::{Kind, Motion, Role, SpeedPhase};
 use crate::scenario::Intent;
@@ -23,24 +26,54 @@ pub(crate) fn build(b: &mut Builder) {
     let speed = v0 + b.uniform(0.5, 1.5);
     let brake_at = b.uniform(2.0, 4.0);
     let decel = b.uniform(2.5, 4.0);
-    let final_speed = if b.chance(0.6) {
-        0.0
-    } else {
-        b.uniform(0.5, 1.5)
-    };
+    let stops = b.chance(0.75);
+    let final_speed = if stops { 0.0 } else { b.uniform(0.5, 1.5) };
+    let lane_y = b.road.ego_lane_y();
+    let x0 = crate::ego::EGO_FRONT + gap + l / 2.0;
+    let mut phases = vec![SpeedPhase {
+        at_s: brake_at,
+        target: final_speed,
+        accel: decel,
+    }];
+    // The queue moves on again after a while (so the ego's wait ends inside many clips),
+    // unless the lead is stuck behind standing cars.
+    let queue_ahead = stops && b.chance(0.4);
+    if stops && !queue_ahead && b.chance(0.7) {
+        let stopped_at = brake_at + speed / decel;
+        phases.push(SpeedPhase {
+            at_s: stopped_at + b.uniform(1.5, 4.0),
+            target: b.uniform(6.0, 9.0),
+            accel: b.uniform(1.5, 2.2),
+        });
+    }
     let m = Motion {
-        x: crate::ego::EGO_FRONT + gap + l / 2.0,
-        y: b.road.ego_lane_y() + b.uniform(-0.2, 0.2),
+        x: x0,
+        y: lane_y + b.uniform(-0.2, 0.2),
         heading: 0.0,
         speed,
-        phases: vec![SpeedPhase {
-            at_s: brake_at,
-            target: final_speed,
-            accel: decel,
-        }],
+        phases,
         max_travel_m: None,
     };
-    b.agents[idx].trajectory = m.sample(b.dt, b.steps);
+    let trajectory = m.sample(b.dt, b.steps);
+    // Where the lead comes to rest, if it stops: the queue it joined stands ahead of it.
+    let rest_x = trajectory.poses.last().map_or(x0, |p| p.x);
+    b.agents[idx].trajectory = trajectory;
+    if queue_ahead {
+        let mut front = rest_x + l / 2.0;
+        for _ in 0..b.rng_range(1, 2) {
+            let k = b.distractor_vehicle_kind();
+            let q = b.add_vehicle(k, Motion::stationary(0.0, 0.0, 0.0), Role::Distractor);
+            let ql = b.agents[q].length;
+            let cx = front + b.uniform(2.0, 3.5) + ql / 2.0;
+            let y = lane_y + b.uniform(-0.2, 0.2);
+            b.agents[q].trajectory = Motion::stationary(cx, y, 0.0).sample(b.dt, b.steps);
+            front = cx + ql / 2.0;
+        }
+    }
+    if b.chance(0.6) {
+        let near = x0 - b.uniform(0.0, 15.0);
+        b.roadway_bystander(&world, near - 5.0, near);
+    }
     b.intent = Intent::Object(idx);
     b.add_distractors(&world, &Distractors::default());
     b.world = Some(world);

@@ -1,15 +1,23 @@
-//! A pedestrian walks over a crosswalk (mid-block or at an intersection) in front of the ego;
-//! the ego yields.
+//! A pedestrian makes the ego stop at a crosswalk (mid-block or at an intersection), in one of
+//! three ways, each of which a collision rule sees differently:
+//! - **waiting at the kerb** (reactive): the pedestrian stands at the zebra's kerb facing the
+//!   road; the ego stops for them (their speed is 0: a constant-velocity TTC sees no course),
+//!   and they cross once the ego has stopped; a second pedestrian loiters at the same kerb
+//!   facing along the sidewalk and is not a cause;
+//! - **stepping out from behind a van** at the curb: seen late, a hard brake;
+//! - **crossing**: already walking over the zebra when the ego arrives.
+//!
+//! Any variant may add a bystander on the roadway (in the parking strip, off the ego's path).
 
 use std::f64::consts::FRAC_PI_2;
 
-use crate::agents::Role;
+use crate::agents::{Kind, Motion, Reaction, Role};
 use crate::scenario::Intent;
 use crate::scenario::common::{Builder, Distractors};
 use crate::world::{CROSSWALK_DEPTH, Control, Crosswalk};
 
 /// Extra clearance the planner keeps around pedestrians (see `ego.rs`).
-pub(crate) const PED_MARGIN: f64 = 0.5;
+pub(crate) const PED_MARGIN: f64 = crate::ego::PEDESTRIAN_MARGIN;
 
 /// Places a crosswalk whose near edge the ego would reach at `t_arr`; returns the world
 /// (already set on the builder) and the crosswalk.
@@ -64,30 +72,87 @@ pub(crate) fn crosser(
     b.add_pedestrian(child, m, role)
 }
 
+/// A pedestrian standing at the kerb of `cw`, facing the road, who crosses once the ego has
+/// stopped for them (or has passed).
+pub(crate) fn kerb_waiter(b: &mut Builder, cw: Crosswalk, from_right: bool, role: Role) -> usize {
+    let hr = b.road.half_road();
+    let x = b.uniform(cw.x0 + 0.5, cw.x1 - 0.5);
+    let (y, heading) = if from_right {
+        (-hr - b.uniform(0.3, 0.7), FRAC_PI_2)
+    } else {
+        (hr + b.uniform(0.3, 0.7), -FRAC_PI_2)
+    };
+    let speed = b.uniform(1.1, 1.5);
+    let idx = b.add_pedestrian(Some(false), Motion::stationary(x, y, heading), role);
+    b.agents[idx].reaction = Reaction::CrossWhenEgoStops {
+        speed,
+        travel: 2.0 * hr + 1.0,
+        zebra_x0: cw.x0,
+        zebra_x1: cw.x1,
+        give_up_s: 40.0,
+    };
+    idx
+}
+
 pub(crate) fn build(b: &mut Builder) {
+    let variant: f64 = b.uniform(0.0, 1.0);
     let t_arr = b.uniform(6.0, 8.0);
     let cw = crosswalk_world(b, t_arr);
-    let child = b.chance(b.cfg.appearance.child_share);
-    let speed = if child {
-        b.uniform(0.9, 1.2)
-    } else {
-        b.uniform(1.1, 1.6)
-    };
     let from_right = b.chance(0.5);
-    let t_conflict = t_arr + b.uniform(-1.5, 0.3);
-    let x = (cw.x0 + cw.x1) / 2.0 + b.uniform(-0.8, 0.8);
-    let cause = crosser(
-        b,
-        x,
-        from_right,
-        t_conflict,
-        speed,
-        0.0,
-        Some(child),
-        Role::Cause,
-    );
+    let cause = if variant < 0.45 {
+        let c = kerb_waiter(b, cw, from_right, Role::Cause);
+        let loiter_right = b.chance(0.5);
+        b.kerb_loiterer(cw, loiter_right);
+        c
+    } else if variant < 0.7 {
+        // A van or bus parked at the curb before the crosswalk hides a pedestrian who steps
+        // out in front of it: seen late, a hard brake.
+        let kind = if b.chance(0.3) { Kind::Bus } else { Kind::Suv };
+        let van = b.add_vehicle(kind, Motion::stationary(0.0, 0.0, 0.0), Role::Distractor);
+        let (l, w) = (b.agents[van].length, b.agents[van].width);
+        let hr = b.road.half_road();
+        let van_front = cw.x0 - b.uniform(5.0, 9.0);
+        let van_y = -hr + w / 2.0 + 0.15;
+        b.agents[van].trajectory =
+            Motion::stationary(van_front - l / 2.0, van_y, 0.0).sample(b.dt, b.steps);
+        let speed = b.uniform(1.3, 1.8);
+        let x = van_front + b.uniform(0.5, 0.9);
+        // The ego's front is 13–22 m short of the pedestrian's path when they enter it.
+        let v0 = b.v0();
+        let t_conflict = (x - b.uniform(13.0, 22.0) - crate::ego::EGO_FRONT) / v0;
+        crosser(b, x, true, t_conflict, speed, 0.9, Some(false), Role::Cause)
+    } else {
+        let child = b.chance(b.cfg.appearance.child_share);
+        let speed = if child {
+            b.uniform(0.9, 1.2)
+        } else {
+            b.uniform(1.1, 1.6)
+        };
+        let t_conflict = t_arr + b.uniform(-1.5, 0.3);
+        let x = (cw.x0 + cw.x1) / 2.0 + b.uniform(-0.8, 0.8);
+        crosser(
+            b,
+            x,
+            from_right,
+            t_conflict,
+            speed,
+            0.0,
+            Some(child),
+            Role::Cause,
+        )
+    };
     b.intent = Intent::Object(cause);
     let world = b.world.take().expect("crosswalk_world sets the world");
-    b.add_distractors(&world, &Distractors::default());
+    if b.chance(0.6) {
+        let near = cw.x0 - b.uniform(12.0, 30.0);
+        b.roadway_bystander(&world, near - 4.0, near);
+    }
+    b.add_distractors(
+        &world,
+        &Distractors {
+            no_parking: vec![(cw.x0 - 16.0, cw.x1 + 3.0)],
+            ..Distractors::default()
+        },
+    );
     b.world = Some(world);
 }

@@ -1,4 +1,8 @@
-//! A car crosses the ego's path at an uncontrolled intersection; the ego yields.
+//! A car from the ego's right crosses at an uncontrolled intersection; it has priority (the
+//! rule of the right), so the ego yields. Often a second car comes from the left on a
+//! constant-velocity collision course — the course a TTC rule flags — but it must give way,
+//! brakes to its line and waits for the ego: not a cause. A pedestrian may stand on the
+//! roadway in the parking strip, off the ego's path.
 
 use crate::agents::Role;
 use crate::scenario::Intent;
@@ -10,24 +14,32 @@ pub(crate) fn build(b: &mut Builder) {
     let xi = b.arrival(t_arr) + b.road.lane_w;
     let inter = b.intersection(xi, Control::None);
     let world = b.make_world(Some(inter), None);
-    let (band_lo, band_hi) = b.ego_band();
+    let (band_lo, _) = b.ego_band();
     let t_conflict = t_arr + b.uniform(-1.0, 0.3);
     let speed = b.uniform(6.0, 11.0);
-    let approach = if b.chance(0.5) {
-        Approach::Northbound
-    } else {
-        Approach::Southbound
-    };
-    let y_at = match approach {
-        Approach::Northbound => band_lo,
-        Approach::Southbound => band_hi,
-    };
-    let cause = b.cross_vehicle(xi, approach, y_at, t_conflict, speed, Role::Cause);
+    let cause = b.cross_vehicle(
+        xi,
+        Approach::Northbound,
+        band_lo,
+        t_conflict,
+        speed,
+        Role::Cause,
+    );
+    let mut busy = vec![Approach::Northbound];
+    if b.chance(0.7) {
+        let t_course = t_conflict + b.uniform(-2.0, 0.5);
+        b.yielding_cross_car(xi, t_course.max(1.5));
+        busy.push(Approach::Southbound);
+    }
+    if b.chance(0.6) {
+        let near = xi - b.uniform(20.0, 40.0);
+        b.roadway_bystander(&world, near - 5.0, near);
+    }
     b.intent = Intent::Object(cause);
     b.add_distractors(
         &world,
         &Distractors {
-            busy_approaches: vec![approach],
+            busy_approaches: busy,
             ..Distractors::default()
         },
     );

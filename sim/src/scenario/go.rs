@@ -1,5 +1,6 @@
 //! No interaction: the ego cruises past distractors (a faster car ahead, parked cars,
-//! pedestrians, oncoming traffic, cars waiting at a green intersection).
+//! pedestrians, oncoming traffic, cars waiting at a green intersection, a car from the left
+//! that gives way to the ego at an uncontrolled one).
 
 use crate::agents::{Motion, Role};
 use crate::scenario::Intent;
@@ -14,6 +15,7 @@ pub(crate) fn build(b: &mut Builder) {
             Control::Light(LightTiming {
                 yellow_at_s: None,
                 yellow_s: 3.0,
+                green_at_s: None,
             })
         } else {
             Control::None
@@ -23,6 +25,15 @@ pub(crate) fn build(b: &mut Builder) {
     } else {
         b.make_world(None, None)
     };
+    if let Some(i) = world.intersection
+        && i.control == Control::None
+        && b.chance(0.6)
+    {
+        // A car from the left on a collision course that gives way: TTC flags it, the ego
+        // (with priority) drives on.
+        let t = (i.x - crate::ego::EGO_FRONT) / b.v0() + b.uniform(-1.0, 1.0);
+        b.yielding_cross_car(i.x, t.max(1.5));
+    }
     if b.chance(0.4) {
         // A car ahead in the ego lane that pulls away: present, big, and not a cause.
         let kind = b.distractor_vehicle_kind();

@@ -1,5 +1,7 @@
 //! A vehicle stands double-parked in the ego's lane; the ego slows down and deviates around
-//! it through the (clear) oncoming lane.
+//! it through the (clear) oncoming lane. Hazard lights are as common on it as on cars parked
+//! at the curb. Same-role distractors: a car further ahead in the ego lane driving away, and
+//! a pedestrian on the roadway in the parking strip, off the ego's path.
 
 use rand::Rng;
 
@@ -21,7 +23,19 @@ pub(crate) fn build(b: &mut Builder) {
     let y = b.road.ego_lane_y() - b.uniform(0.2, 1.1);
     let heading = b.uniform(-0.06, 0.06);
     b.agents[idx].trajectory = Motion::stationary(x, y, heading).sample(b.dt, b.steps);
-    b.agents[idx].hazard_lights = b.chance(0.6);
+    // The same share as cars parked at the curb: hazard lights do not give the cause away.
+    b.agents[idx].hazard_lights = b.chance(0.15);
+    if b.chance(0.4) {
+        let kind = b.distractor_vehicle_kind();
+        let v = b.v0() + b.uniform(1.0, 3.0);
+        let ahead = x + l / 2.0 + b.uniform(35.0, 60.0);
+        let y = b.road.ego_lane_y() + b.uniform(-0.2, 0.2);
+        b.add_vehicle(kind, Motion::constant(ahead, y, 0.0, v), Role::Distractor);
+    }
+    if b.chance(0.6) {
+        let near = x - l / 2.0 - b.uniform(14.0, 30.0);
+        b.roadway_bystander(&world, near - 4.0, near);
+    }
     b.intent = Intent::Object(idx);
     b.add_distractors(
         &world,

@@ -1,0 +1,154 @@
+//! The position-rule baseline: a hand-written rule of thumb about *where* causes usually are,
+//! with no model of the driver and no notion of time to collision:
+//!
+//! 1. the nearest pedestrian (or cyclist) on the roadway ahead — within
+//!    [`PositionParams::roadway_half_width_m`] of the ego's centre line;
+//! 2. else the nearest moving vehicle that crosses the ego's heading (between 45° and 135°
+//!    off it) ahead;
+//! 3. else the nearest vehicle ahead in the ego's lane (within
+//!    [`PositionParams::lane_half_width_m`] of its centre line).
+//!
+//! It is here because benchmark v1 was solved by it: on a benchmark where it is strong,
+//! "which object is the cause" is a question of category and position, not of causation.
+//! It reads the bird's-eye view of the window's last frame (the simulator's exact positions,
+//! headings and speeds), so it is an oracle-state baseline like `range` and `ttc`; without a
+//! bird's-eye view it abstains. Scores: rule tier (3, 2, 1) plus a closeness term
+//! `1 / (1 + d / 10 m)`, divided by 4, so a higher tier always wins and within a tier the
+//! nearer; objects no rule picks score 0, and when none is picked `predicted` is `None`.
+
+use causeway_core::{BevAgent, Category, Clip, Frame, WindowRef, WindowResult};
+
+use super::{candidates, frame, result};
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionParams {
+    /// How far ahead the rules look, metres.
+    pub range_m: f64,
+    /// "On the roadway": this close to the ego's centre line, metres (the ego's lane, the
+    /// adjacent lane or parking strip).
+    pub roadway_half_width_m: f64,
+    /// "In the ego's lane": this close to its centre line, metres.
+    pub lane_half_width_m: f64,
+    /// A vehicle slower than this is not "crossing", m/s.
+    pub min_crossing_speed_mps: f64,
+}
+
+impl Default for PositionParams {
+    fn default() -> Self {
+        Self {
+            range_m: 50.0,
+            roadway_half_width_m: 4.0,
+            lane_half_width_m: 1.5,
+            min_crossing_speed_mps: 0.5,
+        }
+    }
+}
+
+/// [`position_with`] with [`PositionParams::default`].
+pub fn position(clip: &Clip, window: WindowRef) -> WindowResult {
+    position_with(clip, window, &PositionParams::default())
+}
+
+pub fn position_with(clip: &Clip, window: WindowRef, params: &PositionParams) -> WindowResult {
+    let tracks = candidates(clip, window);
+    let last = frame(clip, window.end_frame);
+    let scores = tracks
+        .iter()
+        .map(|t| {
+            let score = last
+                .and_then(|f| f.bev.iter().find(|a| a.id == t.id).map(|a| (f, a)))
+                .map_or(0.0, |(f, a)| rule_score(f, a, params));
+            (t.id, score as f32)
+        })
+        .collect();
+    result(clip, window, scores, false)
+}
+
+/// The agent's position in the ego's frame: (ahead, left), metres.
+fn ego_frame(f: &Frame, a: &BevAgent) -> (f64, f64) {
+    let (c, s) = (f.ego.heading_rad.cos(), f.ego.heading_rad.sin());
+    let (dx, dy) = (a.x_m - f.ego.x_m, a.y_m - f.ego.y_m);
+    (dx * c + dy * s, -dx * s + dy * c)
+}
+
+fn rule_score(f: &Frame, a: &BevAgent, p: &PositionParams) -> f64 {
+    let (ahead, left) = ego_frame(f, a);
+    if ahead <= 0.0 || ahead > p.range_m {
+        return 0.0;
+    }
+    let closeness = 1.0 / (1.0 + ahead.hypot(left) / 10.0);
+    let relative = (a.heading_rad - f.ego.heading_rad).sin().abs();
+    let tier = match a.category {
+        Category::Pedestrian | Category::Cyclist if left.abs() <= p.roadway_half_width_m => 3.0,
+        Category::Vehicle | Category::Cyclist
+            if relative >= std::f64::consts::FRAC_1_SQRT_2
+                && a.speed_mps >= p.min_crossing_speed_mps =>
+        {
+            2.0
+        }
+        Category::Vehicle if left.abs() <= p.lane_half_width_m => 1.0,
+        _ => return 0.0,
+    };
+    (tier + closeness) / 4.0
+}
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::FRAC_PI_2;
+
+    use super::*;
+    use crate::baselines::test_clips::{ClipBuilder, moving, parked, pedestrian, window};
+    use causeway_core::TrackId;
+
+    #[test]
+    fn a_pedestrian_on_the_roadway_beats_a_crossing_car_and_a_car_in_the_lane() {
+        let clip = ClipBuilder::new("pos-1")
+            .agent(parked(1, 20.0, 0.0))
+            .agent(moving(2, 40.0, -15.0, FRAC_PI_2, 8.0))
+            .agent(pedestrian(3, 45.0, 3.0, 0.0, 0.0))
+            .build();
+        assert_eq!(position(&clip, window(2)).predicted, Some(TrackId(3)));
+    }
+
+    #[test]
+    fn a_crossing_car_beats_a_nearer_car_in_the_lane_and_a_pedestrian_on_the_sidewalk() {
+        let clip = ClipBuilder::new("pos-2")
+            .agent(parked(1, 20.0, 0.0))
+            .agent(moving(2, 40.0, -15.0, FRAC_PI_2, 8.0))
+            .agent(pedestrian(3, 25.0, -6.0, FRAC_PI_2, 0.0))
+            .build();
+        assert_eq!(position(&clip, window(2)).predicted, Some(TrackId(2)));
+    }
+
+    #[test]
+    fn the_nearest_car_in_the_lane_is_the_last_resort_and_nothing_else_is_picked() {
+        let clip = ClipBuilder::new("pos-3")
+            .agent(parked(1, 30.0, 0.0))
+            .agent(parked(2, 20.0, 0.5))
+            .agent(parked(3, 12.0, -3.5)) // at the curb, not in the lane
+            .agent(parked(4, -8.0, 0.0)) // behind
+            .build();
+        let r = position(&clip, window(0));
+        assert_eq!(r.predicted, Some(TrackId(2)));
+        let zero: Vec<TrackId> = r
+            .scores
+            .iter()
+            .filter(|s| s.p_go_removed == 0.0)
+            .map(|s| s.track)
+            .collect();
+        assert_eq!(zero, [TrackId(3), TrackId(4)]);
+    }
+
+    #[test]
+    fn with_nothing_on_the_rules_or_without_a_birds_eye_view_it_abstains() {
+        let clip = ClipBuilder::new("pos-4")
+            .agent(parked(1, 12.0, -3.5))
+            .build();
+        assert_eq!(position(&clip, window(2)).predicted, None);
+        let clip = ClipBuilder::new("pos-5")
+            .without_bev()
+            .agent(parked(1, 20.0, 0.0))
+            .build();
+        assert_eq!(position(&clip, window(2)).predicted, None);
+    }
+}
