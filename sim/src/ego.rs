@@ -123,14 +123,21 @@ fn idm_interaction(p: &EgoParams, v: f64, gap: f64, dv: f64) -> f64 {
 }
 
 /// The acceleration to stop `room` metres ahead the way drivers do: carry on while stopping
-/// needs less than `stop_decel`, then brake with what it needs; once (nearly) standing close
-/// to the point, stay standing.
-fn stop_before(p: &EgoParams, v: f64, room: f64, a_free: f64) -> f64 {
-    if room <= 0.1 || (v < 0.5 && room < 6.0) {
+/// needs less than `stop_decel`, then brake with what it needs; a driver already braking
+/// keeps braking (with at least 60 % of `stop_decel`, so the stop does not drag on); once
+/// (nearly) standing within 8 m of the point, stay standing.
+fn stop_before(p: &EgoParams, v: f64, room: f64, a_free: f64, braking: bool) -> f64 {
+    if room <= 0.1 || (v < 0.5 && room < 8.0) {
         return -MAX_BRAKE;
     }
     let need = v * v / (2.0 * room);
-    if need >= p.stop_decel { -need } else { a_free }
+    if need >= p.stop_decel {
+        -need
+    } else if braking && v >= 0.5 {
+        -need.max(0.6 * p.stop_decel)
+    } else {
+        a_free
+    }
 }
 
 /// What the driver knows of an agent in a step.
@@ -417,7 +424,13 @@ pub fn simulate(
                 influencers[i] = true;
                 let gap = x0 - front;
                 let dv = v - q.speed * q.heading.cos();
-                let accel = a_free - idm_interaction(p, v, gap, dv);
+                // Behind a standing lead the driver stops as at a line; behind a moving one
+                // they follow (IDM).
+                let accel = if q.speed < 0.3 {
+                    stop_before(p, v, gap - p.min_gap, a_free, was_reacting)
+                } else {
+                    a_free - idm_interaction(p, v, gap, dv)
+                };
                 constraints.push(Constraint {
                     accel,
                     binding: Binding::Agent(i),
@@ -443,7 +456,7 @@ pub fn simulate(
                 {
                     influencers[i] = true;
                     constraints.push(Constraint {
-                        accel: stop_before(p, v, c.x0 - 1.5 - front, a_free),
+                        accel: stop_before(p, v, c.x0 - 1.5 - front, a_free, was_reacting),
                         binding: Binding::Agent(i),
                     });
                 }
@@ -474,7 +487,7 @@ pub fn simulate(
             if let Some(cx) = conflict {
                 influencers[i] = true;
                 constraints.push(Constraint {
-                    accel: stop_before(p, v, cx - front - p.min_gap, a_free),
+                    accel: stop_before(p, v, cx - front - p.min_gap, a_free, was_reacting),
                     binding: Binding::Agent(i),
                 });
             }
@@ -494,7 +507,7 @@ pub fn simulate(
                 };
                 if must_stop {
                     constraints.push(Constraint {
-                        accel: stop_before(p, v, dist - 0.5, a_free),
+                        accel: stop_before(p, v, dist - 0.5, a_free, was_reacting),
                         binding: Binding::Control,
                     });
                 }

@@ -21,12 +21,13 @@ fn a_generated_dataset_passes_the_validator() {
     )
     .expect("generates");
     assert_eq!(summary.clips, 14);
-    assert_eq!(summary.frames, 14 * 12);
+    let frames = cfg.clip.frames as usize;
+    assert_eq!(summary.frames, 14 * frames);
     let report = causeway_core::validate::validate_dataset(dir.path());
     assert!(report.is_ok(), "{:#?}", report.problems);
     let det = causeway_core::io::read_detections(dir.path(), &causeway_sim::clip::clip_id(0))
         .expect("detections readable");
-    assert_eq!(det.frames.len(), 12);
+    assert_eq!(det.frames.len(), frames);
 }
 
 #[test]

@@ -213,3 +213,84 @@ fn objects_behind_the_camera_get_no_box() {
         assert!(v.bbox[0] >= 0.0 && v.bbox[2] <= cam.width as f32);
     }
 }
+
+/// The height in pixels, at a `width`×`height` model input, of an upright object `tall`
+/// metres high standing `distance` metres ahead of the default camera.
+fn pixels_tall(width: u32, height: u32, tall: f64, distance: f64) -> f64 {
+    let mut cfg = causeway_sim::SimConfig::default().camera;
+    cfg.width = width;
+    cfg.height = height;
+    let cam = CameraModel::from_config(&cfg);
+    let pose = MountPose {
+        x: 0.0,
+        y: 0.0,
+        heading: 0.0,
+    };
+    let x = cam.forward_m + distance;
+    let (_, top) = cam.project(cam.to_cam(pose, [x, 0.0, tall]));
+    let (_, bottom) = cam.project(cam.to_cam(pose, [x, 0.0, 0.0]));
+    bottom - top
+}
+
+#[test]
+fn at_a_320_by_180_model_input_causes_lights_and_signs_are_legible() {
+    let cfg = causeway_sim::SimConfig::default().camera;
+    assert!(
+        cfg.width >= 320 && cfg.height >= 180,
+        "the default frames are at least the model input"
+    );
+    // The smallest pedestrian a scenario makes (a 1.2 m child) at 20 m.
+    let child = pixels_tall(320, 180, 1.2, 20.0);
+    assert!(child >= 12.0, "a child at 20 m is {child:.1} px tall");
+    // A lit signal lamp (0.3 m) at 30 m, and a stop sign (0.8 m) at 30 m.
+    let lamp = pixels_tall(320, 180, 2.0 * causeway_sim::render::LAMP_RADIUS_M, 30.0);
+    assert!(lamp >= 2.0, "a lamp at 30 m is {lamp:.2} px across");
+    let sign = pixels_tall(320, 180, 0.8, 30.0);
+    assert!(sign >= 5.0, "a stop sign at 30 m is {sign:.1} px across");
+}
+
+#[test]
+fn pixel_limits_scale_with_the_resolution() {
+    let (w1, h1) = causeway_sim::clip::min_box(180);
+    let (w2, h2) = causeway_sim::clip::min_box(360);
+    assert!((w2 - 2.0 * w1).abs() < 1e-6 && (h2 - 2.0 * h1).abs() < 1e-6);
+    // The same scene at twice the resolution gives the same visibilities, to the grid.
+    let cfg = common::small_config();
+    let (acc, _) = simulate_clip(&cfg, 23, 0, Scenario::CrossingPedestrian).expect("clip");
+    let mut big = cfg.camera.clone();
+    big.width *= 2;
+    big.height *= 2;
+    let cam = CameraModel::from_config(&big);
+    let k = acc.frame_steps[acc.frame_steps.len() / 2];
+    let s = acc.run.steps[k];
+    let pose = MountPose {
+        x: s.x,
+        y: s.y,
+        heading: s.heading,
+    };
+    let scene = build_scene(
+        &cam,
+        pose,
+        &acc.spec.world,
+        &acc.spec.agents,
+        k,
+        0.0,
+        &lighting(),
+    );
+    let views_big = agent_views(&scene);
+    let views_small = &acc.views[acc.frame_steps.len() / 2];
+    for v in views_small.iter().filter(|v| v.bbox[3] - v.bbox[1] > 10.0) {
+        let b = views_big
+            .iter()
+            .find(|b| b.agent == v.agent)
+            .expect("seen at both sizes");
+        assert!(
+            (b.visibility - v.visibility).abs() < 0.2,
+            "agent {}: visibility {} vs {}",
+            v.agent,
+            v.visibility,
+            b.visibility
+        );
+        assert!((b.bbox[3] - 2.0 * v.bbox[3]).abs() < 3.0, "boxes scale");
+    }
+}

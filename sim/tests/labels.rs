@@ -158,6 +158,14 @@ fn in_multi_cause_clips_no_single_removal_frees_the_ego_but_the_group_does() {
             !stops_in_window(&acc, &behaviours_without(&acc, &group)),
             "removing the group frees the ego"
         );
+        // Minimal: keeping any one member alone still stops the ego (no member is unneeded).
+        for &m in &group {
+            let others: Vec<usize> = group.iter().copied().filter(|&o| o != m).collect();
+            assert!(
+                stops_in_window(&acc, &behaviours_without(&acc, &others)),
+                "member {m} alone still stops the ego"
+            );
+        }
     }
 }
 
@@ -215,4 +223,68 @@ fn recorded_counterfactuals_agree_with_the_risk_set() {
             .count();
         assert_eq!(singles, clip.tracks.len(), "one record per track");
     }
+}
+
+#[test]
+fn many_stops_are_full_stops_and_most_windows_end_inside_the_clip() {
+    let cfg = common::small_config();
+    let (mut stop_clips, mut full_stops, mut end_on_last) = (0, 0, 0);
+    for scenario in [
+        Scenario::CrossingPedestrian,
+        Scenario::Congestion,
+        Scenario::StopNoObject,
+        Scenario::CrossingVehicle,
+        Scenario::ParkedVehicle,
+    ] {
+        for i in 0..6 {
+            let (acc, _) = simulate_clip(&cfg, 16, i, scenario).expect("clip simulates");
+            let w = acc.window.expect("stop clips have a window");
+            stop_clips += 1;
+            let slowest = (w.start..=w.end)
+                .map(|f| acc.factual.speed[f as usize])
+                .fold(f64::MAX, f64::min);
+            if slowest < 0.5 {
+                full_stops += 1;
+            }
+            if w.end as usize == acc.frame_steps.len() - 1 {
+                end_on_last += 1;
+            }
+        }
+    }
+    assert!(
+        full_stops * 5 >= stop_clips,
+        "{full_stops} of {stop_clips} stop clips contain a full stop"
+    );
+    assert!(
+        end_on_last * 2 <= stop_clips,
+        "{end_on_last} of {stop_clips} labelled windows end on the last frame"
+    );
+}
+
+#[test]
+fn a_pedestrian_waiting_at_the_kerb_is_a_cause_while_standing_still_off_the_roadway() {
+    // The waiting variant: when the ego starts to brake its cause stands still on the
+    // sidewalk, so no constant-velocity course and no roadway position points at it.
+    let cfg = common::small_config();
+    let mut waiting = 0;
+    for i in 0..12 {
+        let (acc, _) = simulate_clip(&cfg, 17, i, Scenario::CrossingPedestrian).expect("clip");
+        let Intent::Object(cause) = acc.spec.intent else {
+            panic!("single cause")
+        };
+        let w = acc.window.expect("window");
+        let onset = acc.frame_steps[w.start as usize];
+        let p = acc.spec.agents[cause].trajectory.at(onset);
+        if p.speed == 0.0 && p.y.abs() > acc.spec.world.road.half_road() {
+            waiting += 1;
+            assert!(
+                !stops_in_window(&acc, &behaviours_without(&acc, &[cause])),
+                "without the waiting pedestrian the ego goes"
+            );
+        }
+    }
+    assert!(
+        waiting >= 2,
+        "{waiting} of 12 clips show a waiting pedestrian"
+    );
 }

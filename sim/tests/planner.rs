@@ -255,16 +255,17 @@ fn a_car_from_the_left_on_a_collision_course_gives_way_and_the_ego_drives_on() {
     }));
     let hr = w.road.half_road();
     let steps = (16.0 / DT) as usize;
-    // At 9 m/s from y = 75 its front reaches the ego lane in ~8 s, as the ego does.
+    // At 9 m/s from y = 60 its front would reach the ego lane at ~6.5 s; the ego gets there
+    // at ~7.5 s.
     let mut car = vehicle(
-        Motion::stationary(xi - 1.75, 75.0, -std::f64::consts::FRAC_PI_2),
+        Motion::stationary(xi - 1.75, 60.0, -std::f64::consts::FRAC_PI_2),
         steps,
     );
     let stop_y = hr + causeway_sim::world::CROSSWALK_DEPTH + 1.0 + car.length / 2.0;
     car.reaction = causeway_sim::agents::Reaction::YieldToEgo {
         speed: 9.0,
         decel: 2.0,
-        stop_travel: 75.0 - stop_y,
+        stop_travel: 60.0 - stop_y,
         clear_x: xi - 1.75 + 1.0 + 1.0,
     };
     let run = simulate(
@@ -331,10 +332,11 @@ fn a_pedestrian_stepping_out_from_behind_a_van_is_reacted_to_only_once_seen() {
         height: 2.2,
         ..vehicle(Motion::stationary(57.0, -hr + 1.15, 0.0), steps)
     };
-    // In the parking strip just past the van's front; starts walking into the road at 2 s.
+    // In the parking strip just past the van's front; starts walking into the road at 3.3 s,
+    // when the ego is close enough to need a firm brake at once.
     let mut walk = Motion::stationary(60.3, -hr + 0.5, std::f64::consts::FRAC_PI_2);
     walk.phases.push(causeway_sim::agents::SpeedPhase {
-        at_s: 2.0,
+        at_s: 3.3,
         target: 1.5,
         accel: 1.5,
     });

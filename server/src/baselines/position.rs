@@ -1,20 +1,24 @@
 //! The position-rule baseline: a hand-written rule of thumb about *where* causes usually are,
 //! with no model of the driver and no notion of time to collision:
 //!
-//! 1. the nearest pedestrian (or cyclist) on the roadway ahead — within
-//!    [`PositionParams::roadway_half_width_m`] of the ego's centre line;
-//! 2. else the nearest moving vehicle that crosses the ego's heading (between 45° and 135°
+//! 1. the first pedestrian (or cyclist) on the roadway ahead — from
+//!    [`PositionParams::roadway_right_m`] right of the ego's centre line to
+//!    [`PositionParams::roadway_left_m`] left of it (the ego drives in the right lane of a
+//!    two-lane road: one lane and a parking strip to its right, two to its left);
+//! 2. else the first moving vehicle that crosses the ego's heading (between 45° and 135°
 //!    off it) ahead;
-//! 3. else the nearest vehicle ahead in the ego's lane (within
+//! 3. else the first vehicle ahead in the ego's lane (within
 //!    [`PositionParams::lane_half_width_m`] of its centre line).
+//!
+//! "First" is the smallest distance ahead along the ego's heading.
 //!
 //! It is here because benchmark v1 was solved by it: on a benchmark where it is strong,
 //! "which object is the cause" is a question of category and position, not of causation.
 //! It reads the bird's-eye view of the window's last frame (the simulator's exact positions,
 //! headings and speeds), so it is an oracle-state baseline like `range` and `ttc`; without a
 //! bird's-eye view it abstains. Scores: rule tier (3, 2, 1) plus a closeness term
-//! `1 / (1 + d / 10 m)`, divided by 4, so a higher tier always wins and within a tier the
-//! nearer; objects no rule picks score 0, and when none is picked `predicted` is `None`.
+//! `1 / (1 + ahead / 10 m)`, divided by 4, so a higher tier always wins and within a tier the
+//! first; objects no rule picks score 0, and when none is picked `predicted` is `None`.
 
 use causeway_core::{BevAgent, Category, Clip, Frame, WindowRef, WindowResult};
 
@@ -24,9 +28,10 @@ use super::{candidates, frame, result};
 pub struct PositionParams {
     /// How far ahead the rules look, metres.
     pub range_m: f64,
-    /// "On the roadway": this close to the ego's centre line, metres (the ego's lane, the
-    /// adjacent lane or parking strip).
-    pub roadway_half_width_m: f64,
+    /// "On the roadway": at most this far right of the ego's centre line, metres…
+    pub roadway_right_m: f64,
+    /// …and at most this far left of it.
+    pub roadway_left_m: f64,
     /// "In the ego's lane": this close to its centre line, metres.
     pub lane_half_width_m: f64,
     /// A vehicle slower than this is not "crossing", m/s.
@@ -37,7 +42,8 @@ impl Default for PositionParams {
     fn default() -> Self {
         Self {
             range_m: 50.0,
-            roadway_half_width_m: 4.0,
+            roadway_right_m: 4.0,
+            roadway_left_m: 7.0,
             lane_half_width_m: 1.5,
             min_crossing_speed_mps: 0.5,
         }
@@ -76,10 +82,14 @@ fn rule_score(f: &Frame, a: &BevAgent, p: &PositionParams) -> f64 {
     if ahead <= 0.0 || ahead > p.range_m {
         return 0.0;
     }
-    let closeness = 1.0 / (1.0 + ahead.hypot(left) / 10.0);
+    let closeness = 1.0 / (1.0 + ahead / 10.0);
     let relative = (a.heading_rad - f.ego.heading_rad).sin().abs();
     let tier = match a.category {
-        Category::Pedestrian | Category::Cyclist if left.abs() <= p.roadway_half_width_m => 3.0,
+        Category::Pedestrian | Category::Cyclist
+            if left >= -p.roadway_right_m && left <= p.roadway_left_m =>
+        {
+            3.0
+        }
         Category::Vehicle | Category::Cyclist
             if relative >= std::f64::consts::FRAC_1_SQRT_2
                 && a.speed_mps >= p.min_crossing_speed_mps =>

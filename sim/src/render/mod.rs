@@ -7,6 +7,7 @@
 mod models;
 mod scene;
 
+pub use models::{BRAKE_LAMP, LAMP_RADIUS_M};
 pub(crate) use scene::segment_hits_rect;
 pub use scene::{Owner, Scene, build_scene};
 

@@ -26,7 +26,7 @@ pub(crate) fn build(b: &mut Builder) {
     let speed = v0 + b.uniform(0.5, 1.5);
     let brake_at = b.uniform(2.0, 4.0);
     let decel = b.uniform(2.5, 4.0);
-    let stops = b.chance(0.75);
+    let stops = b.chance(0.85);
     let final_speed = if stops { 0.0 } else { b.uniform(0.5, 1.5) };
     let lane_y = b.road.ego_lane_y();
     let x0 = crate::ego::EGO_FRONT + gap + l / 2.0;
@@ -37,7 +37,7 @@ pub(crate) fn build(b: &mut Builder) {
     }];
     // The queue moves on again after a while (so the ego's wait ends inside many clips),
     // unless the lead is stuck behind standing cars.
-    let queue_ahead = stops && b.chance(0.4);
+    let queue_ahead = stops && b.chance(0.55);
     if stops && !queue_ahead && b.chance(0.7) {
         let stopped_at = brake_at + speed / decel;
         phases.push(SpeedPhase {
@@ -70,9 +70,12 @@ pub(crate) fn build(b: &mut Builder) {
             front = cx + ql / 2.0;
         }
     }
-    if b.chance(0.6) {
-        let near = x0 - b.uniform(0.0, 15.0);
-        b.roadway_bystander(&world, near - 5.0, near);
+    if b.chance(0.7) {
+        // In the parking strip around where the lead comes to rest: ahead of the ego while
+        // it waits.
+        let rest = x0 + speed * brake_at + speed * speed / (2.0 * decel);
+        let at = rest + b.uniform(0.0, 20.0);
+        b.roadway_bystander(&world, at, at + 4.0);
     }
     b.intent = Intent::Object(idx);
     b.add_distractors(&world, &Distractors::default());

@@ -7,7 +7,9 @@
 //! - **stepping out from behind a van** at the curb: seen late, a hard brake;
 //! - **crossing**: already walking over the zebra when the ego arrives.
 //!
-//! Any variant may add a bystander on the roadway (in the parking strip, off the ego's path).
+//! Any variant may add a pedestrian on the roadway who crossed the same zebra earlier and is
+//! past the ego's lane (slowly walking on through the oncoming lane): same place, same
+//! category, not a cause.
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -144,8 +146,31 @@ pub(crate) fn build(b: &mut Builder) {
     b.intent = Intent::Object(cause);
     let world = b.world.take().expect("crosswalk_world sets the world");
     if b.chance(0.6) {
-        let near = cw.x0 - b.uniform(12.0, 30.0);
-        b.roadway_bystander(&world, near - 4.0, near);
+        // A pedestrian who crossed the same zebra earlier, from the right, slowly: past the
+        // ego's lane long before the ego is near, still on the roadway while it waits.
+        let hr = b.road.half_road();
+        let x = b.uniform(cw.x0 + 0.3, cw.x1 - 0.3);
+        let speed = b.uniform(0.75, 1.0);
+        let t_cleared = b.uniform(0.5, 2.0);
+        let (_, band_hi) = b.ego_band();
+        let exit_y = band_hi + 0.2 + PED_MARGIN;
+        let start = t_cleared - (exit_y + hr + 0.5) / speed;
+        let m = b.walker(x, -hr - 0.5, FRAC_PI_2, speed, start, 2.0 * hr + 1.2);
+        b.add_pedestrian(None, m, Role::Distractor);
+    }
+    if b.chance(0.5) {
+        // Someone standing in the street at the zebra's near edge, facing along the road
+        // (stepped off the kerb, talking on the phone): on the roadway, in front of the
+        // waiting ego, not crossing.
+        let hr = b.road.half_road();
+        let x = cw.x0 - b.uniform(0.4, 1.2);
+        let y = -hr + b.uniform(0.4, 0.9);
+        let heading = if b.chance(0.5) {
+            0.0
+        } else {
+            std::f64::consts::PI
+        };
+        b.add_pedestrian(None, Motion::stationary(x, y, heading), Role::Distractor);
     }
     b.add_distractors(
         &world,

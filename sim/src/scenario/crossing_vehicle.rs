@@ -2,7 +2,7 @@
 //! rule of the right), so the ego yields. Often a second car comes from the left on a
 //! constant-velocity collision course — the course a TTC rule flags — but it must give way,
 //! brakes to its line and waits for the ego: not a cause. A pedestrian may stand on the
-//! roadway in the parking strip, off the ego's path.
+//! roadway in the parking strip beyond the junction, off the ego's path.
 
 use crate::agents::Role;
 use crate::scenario::Intent;
@@ -32,8 +32,10 @@ pub(crate) fn build(b: &mut Builder) {
         busy.push(Approach::Southbound);
     }
     if b.chance(0.6) {
-        let near = xi - b.uniform(20.0, 40.0);
-        b.roadway_bystander(&world, near - 5.0, near);
+        // Beyond the junction, in the parking strip: ahead of the ego while it waits.
+        let hr = b.road.half_road();
+        let beyond = xi + hr + crate::world::CROSSWALK_DEPTH + b.uniform(2.0, 15.0);
+        b.roadway_bystander(&world, beyond, beyond + 4.0);
     }
     b.intent = Intent::Object(cause);
     b.add_distractors(

@@ -1,7 +1,8 @@
 //! A vehicle stands double-parked in the ego's lane; the ego slows down and deviates around
 //! it through the (clear) oncoming lane. Hazard lights are as common on it as on cars parked
 //! at the curb. Same-role distractors: a car further ahead in the ego lane driving away, and
-//! a pedestrian on the roadway in the parking strip, off the ego's path.
+//! a pedestrian on the roadway in the parking strip, off the ego's path, and a car parked at
+//! the curb right before it (double parking happens beside the parked row).
 
 use rand::Rng;
 
@@ -25,6 +26,17 @@ pub(crate) fn build(b: &mut Builder) {
     b.agents[idx].trajectory = Motion::stationary(x, y, heading).sample(b.dt, b.steps);
     // The same share as cars parked at the curb: hazard lights do not give the cause away.
     b.agents[idx].hazard_lights = b.chance(0.15);
+    if b.chance(0.7) {
+        // Double parking happens beside the parked row: a car at the curb just before it.
+        let kind = if b.chance(0.8) { Kind::Car } else { Kind::Suv };
+        let c = b.add_vehicle(kind, Motion::stationary(0.0, 0.0, 0.0), Role::Distractor);
+        let (cl, cw) = (b.agents[c].length, b.agents[c].width);
+        let hr = b.road.half_road();
+        let cx = x - l / 2.0 + b.uniform(-4.0, 1.0) - cl / 2.0;
+        let cy = -hr + cw / 2.0 + b.uniform(0.1, 0.3);
+        b.agents[c].trajectory = Motion::stationary(cx, cy, 0.0).sample(b.dt, b.steps);
+        b.agents[c].hazard_lights = b.chance(0.15);
+    }
     if b.chance(0.4) {
         let kind = b.distractor_vehicle_kind();
         let v = b.v0() + b.uniform(1.0, 3.0);
