@@ -288,3 +288,30 @@ fn a_pedestrian_waiting_at_the_kerb_is_a_cause_while_standing_still_off_the_road
         "{waiting} of 12 clips show a waiting pedestrian"
     );
 }
+
+#[test]
+fn cyclists_ride_ahead_in_the_lane_and_cross_from_the_right_as_causes() {
+    let cfg = common::small_config();
+    for scenario in [Scenario::Congestion, Scenario::CrossingVehicle] {
+        let mut cyclists = 0;
+        for i in 0..14 {
+            let (acc, _) = simulate_clip(&cfg, 18, i, scenario).expect("clip simulates");
+            let Intent::Object(cause) = acc.spec.intent else {
+                panic!("single cause")
+            };
+            if acc.spec.agents[cause].category() == causeway_core::Category::Cyclist {
+                cyclists += 1;
+                assert!(
+                    !stops_in_window(&acc, &behaviours_without(&acc, &[cause])),
+                    "{}: without the cyclist the ego goes",
+                    scenario.as_str()
+                );
+            }
+        }
+        assert!(
+            cyclists >= 1,
+            "{}: a cyclist cause in 14 clips",
+            scenario.as_str()
+        );
+    }
+}

@@ -342,6 +342,54 @@ pub(crate) fn pedestrian(
     (out, proj.box_hull(&hull_box))
 }
 
+/// A cyclist: two wheels, a frame, a rider leaning forward (legs, torso, head).
+pub(crate) fn cyclist(proj: &Proj, a: &Agent, p: Pose) -> (Vec<Shape>, Vec<(f64, f64)>) {
+    let mut out = Vec::with_capacity(12);
+    let dist = proj.distance(p.x, p.y);
+    let h = a.height;
+    let (c, s) = (p.heading.cos(), p.heading.sin());
+    let shadow = ground_ellipse(p.x, p.y, p.heading, a.length * 0.5, 0.3);
+    proj.push_poly(&mut out, &shadow, [0.0, 0.0, 0.0], 0.35);
+    let half = a.length / 2.0 - 0.35;
+    for end in [-1.0, 1.0] {
+        let (wx, wy) = (p.x + end * half * c, p.y + end * half * s);
+        let wheel = box_corners(wx, wy, p.heading, 0.68, 0.06, 0.0, 0.68);
+        proj.push_box(&mut out, &wheel, p.heading, dist, |_| TYRE);
+    }
+    let frame = box_corners(p.x, p.y, p.heading, 2.0 * half, 0.08, 0.35, 0.62);
+    let trim = a.colour2;
+    proj.push_box(&mut out, &frame, p.heading, dist, |_| trim);
+    let legs = box_corners(
+        p.x - 0.1 * c,
+        p.y - 0.1 * s,
+        p.heading,
+        0.3,
+        0.28,
+        0.3,
+        0.55 * h,
+    );
+    proj.push_box(&mut out, &legs, p.heading, dist, |_| scale(trim, 0.6));
+    let (tx, ty) = (p.x + 0.05 * c, p.y + 0.05 * s);
+    let torso = box_corners(tx, ty, p.heading, 0.42, a.width * 0.7, 0.55 * h, 0.86 * h);
+    let col = a.colour;
+    proj.push_box(&mut out, &torso, p.heading, dist, |_| col);
+    let head_c = proj
+        .cam
+        .to_cam(proj.pose, [p.x + 0.2 * c, p.y + 0.2 * s, 0.93 * h]);
+    if head_c[2] > crate::camera::NEAR_M {
+        let (u, v) = proj.cam.project(head_c);
+        let r = 0.07 * h * proj.cam.fy / head_c[2];
+        let skin = proj.haze(proj.light.shade(a.skin, [0.0, 0.0, 0.6]), dist);
+        out.push(Shape::Circle {
+            c: (u as f32, v as f32),
+            r: r as f32,
+            colour: skin,
+        });
+    }
+    let hull_box = box_corners(p.x, p.y, p.heading, a.length, a.width, 0.0, h);
+    (out, proj.box_hull(&hull_box))
+}
+
 pub(crate) fn building(proj: &Proj, b: &Building) -> (Vec<Shape>, Vec<(f64, f64)>) {
     let mut out = Vec::with_capacity(64);
     let (cx, cy) = ((b.x0 + b.x1) / 2.0, (b.y0 + b.y1) / 2.0);

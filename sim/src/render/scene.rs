@@ -226,6 +226,7 @@ pub fn build_scene(
                 let travelled = ((p.x - p0.x).powi(2) + (p.y - p0.y).powi(2)).sqrt();
                 models::pedestrian(&proj, a, p, travelled)
             }
+            Kind::Cyclist => models::cyclist(&proj, a, p),
             _ => {
                 // Brake lights: decelerating, or standing after having driven (in traffic,
                 // not parked).

@@ -179,6 +179,24 @@ impl<'a> Builder<'a> {
         self.push_agent(kind, role, motion, (0.35, width, height), top, bottom, skin)
     }
 
+    /// A cyclist (rider and bicycle, 1.8 × 0.6 × 1.7 m).
+    pub fn add_cyclist(&mut self, motion: Motion, role: Role) -> usize {
+        let top = appearance::clothing_colour(self.rng);
+        let frame = appearance::vehicle_colour(self.rng, &self.cfg.appearance);
+        let skin = appearance::skin_colour(self.rng);
+        let length = self.uniform(1.7, 1.9);
+        let height = self.uniform(1.6, 1.8);
+        self.push_agent(
+            Kind::Cyclist,
+            role,
+            motion,
+            (length, 0.6, height),
+            top,
+            frame,
+            skin,
+        )
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn push_agent(
         &mut self,
@@ -468,6 +486,17 @@ impl<'a> Builder<'a> {
                 let m = self.walker(x, y, heading, v, start, 2.0 * hr + 1.2);
                 self.add_pedestrian(None, m, Role::Distractor);
             }
+        }
+        // A cyclist waiting at a corner of the cross street, off the roadway.
+        if let Some(i) = world.intersection
+            && self.chance(0.3 * self.cfg.traffic.density.min(1.0))
+        {
+            let sx = if self.chance(0.5) { 1.0 } else { -1.0 };
+            let sy = if self.chance(0.5) { 1.0 } else { -1.0 };
+            let x = i.x + sx * (hr + road.sidewalk_w / 2.0);
+            let y = sy * self.uniform(hr + 2.0, hr + 8.0);
+            let heading = if sy > 0.0 { -FRAC_PI_2 } else { FRAC_PI_2 };
+            self.add_cyclist(Motion::stationary(x, y, heading), Role::Distractor);
         }
         // Oncoming traffic.
         let oy = road.oncoming_lane_y();

@@ -2,13 +2,17 @@
 //! behind a queue already standing further ahead; the ego follows it down by car-following
 //! and waits behind it. The cars of the queue are in-lane vehicles too, but hidden behind
 //! the lead and never what the ego reacts to. A pedestrian may stand on the roadway in the
-//! parking strip, off the ego's path.
+//! parking strip, off the ego's path. A fifth of the clips have a cyclist riding ahead in
+//! the lane instead: the ego catches up, brakes and follows it.
 
 use crate::agents::{Kind, Motion, Role, SpeedPhase};
 use crate::scenario::Intent;
 use crate::scenario::common::{Builder, Distractors};
 
 pub(crate) fn build(b: &mut Builder) {
+    if b.chance(0.2) {
+        return cyclist_ahead(b);
+    }
     let world = b.make_world(None, None);
     let kind = if b.chance(0.1) {
         Kind::Bus
@@ -78,6 +82,23 @@ pub(crate) fn build(b: &mut Builder) {
         b.roadway_bystander(&world, at, at + 4.0);
     }
     b.intent = Intent::Object(idx);
+    b.add_distractors(&world, &Distractors::default());
+    b.world = Some(world);
+}
+
+/// A cyclist riding ahead in the ego's lane, slower than the ego: the ego catches up, brakes
+/// and follows it (it overtakes only standing vehicles).
+fn cyclist_ahead(b: &mut Builder) {
+    let world = b.make_world(None, None);
+    let speed = b.uniform(3.5, 5.5);
+    let x = crate::ego::EGO_FRONT + b.uniform(45.0, 70.0);
+    let y = b.road.ego_lane_y() + b.uniform(-0.6, 0.0);
+    let idx = b.add_cyclist(Motion::constant(x, y, 0.0, speed), Role::Cause);
+    b.intent = Intent::Object(idx);
+    if b.chance(0.6) {
+        let at = x + b.uniform(10.0, 30.0);
+        b.roadway_bystander(&world, at, at + 4.0);
+    }
     b.add_distractors(&world, &Distractors::default());
     b.world = Some(world);
 }

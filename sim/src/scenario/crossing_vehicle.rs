@@ -1,10 +1,12 @@
-//! A car from the ego's right crosses at an uncontrolled intersection; it has priority (the
+//! A car (a quarter of the time a cyclist) from the ego's right crosses at an uncontrolled intersection; it has priority (the
 //! rule of the right), so the ego yields. Often a second car comes from the left on a
 //! constant-velocity collision course — the course a TTC rule flags — but it must give way,
 //! brakes to its line and waits for the ego: not a cause. A pedestrian may stand on the
 //! roadway in the parking strip beyond the junction, off the ego's path.
 
-use crate::agents::Role;
+use std::f64::consts::FRAC_PI_2;
+
+use crate::agents::{Motion, Role};
 use crate::scenario::Intent;
 use crate::scenario::common::{Approach, Builder, Distractors};
 use crate::world::Control;
@@ -16,15 +18,27 @@ pub(crate) fn build(b: &mut Builder) {
     let world = b.make_world(Some(inter), None);
     let (band_lo, _) = b.ego_band();
     let t_conflict = t_arr + b.uniform(-1.0, 0.3);
-    let speed = b.uniform(6.0, 11.0);
-    let cause = b.cross_vehicle(
-        xi,
-        Approach::Northbound,
-        band_lo,
-        t_conflict,
-        speed,
-        Role::Cause,
-    );
+    let cause = if b.chance(0.25) {
+        // A cyclist from the right: the same priority, a fifth of the size.
+        let speed = b.uniform(4.0, 6.5);
+        let m = Motion::constant(0.0, 0.0, FRAC_PI_2, speed);
+        let idx = b.add_cyclist(m, Role::Cause);
+        let l = b.agents[idx].length;
+        let x = xi + b.road.lane_w / 2.0 + b.uniform(-0.5, 0.8);
+        let y0 = band_lo - l / 2.0 - speed * t_conflict;
+        b.agents[idx].trajectory = Motion::constant(x, y0, FRAC_PI_2, speed).sample(b.dt, b.steps);
+        idx
+    } else {
+        let speed = b.uniform(6.0, 11.0);
+        b.cross_vehicle(
+            xi,
+            Approach::Northbound,
+            band_lo,
+            t_conflict,
+            speed,
+            Role::Cause,
+        )
+    };
     let mut busy = vec![Approach::Northbound];
     if b.chance(0.7) {
         let t_course = t_conflict + b.uniform(-2.0, 0.5);
