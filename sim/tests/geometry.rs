@@ -294,3 +294,48 @@ fn pixel_limits_scale_with_the_resolution() {
         assert!((b.bbox[3] - 2.0 * v.bbox[3]).abs() < 3.0, "boxes scale");
     }
 }
+
+#[test]
+fn a_braking_or_queued_car_shows_brake_lights_and_a_parked_one_does_not() {
+    let cfg = common::small_config();
+    let cam = CameraModel::from_config(&cfg.camera);
+    let world = empty_world();
+    let lane_y = world.road.ego_lane_y();
+    let has_brake_lamps = |agent: &Agent, step: usize| {
+        let pose = MountPose {
+            x: 0.0,
+            y: lane_y,
+            heading: 0.0,
+        };
+        let scene = build_scene(
+            &cam,
+            pose,
+            &world,
+            std::slice::from_ref(agent),
+            step,
+            0.0,
+            &lighting(),
+        );
+        scene.items.iter().flat_map(|it| &it.shapes).any(|s| {
+            matches!(s, causeway_sim::render::Shape::Poly { colour, .. }
+                if *colour == causeway_sim::render::BRAKE_LAMP)
+        })
+    };
+    let mut lead = car(1, 25.0, lane_y, 4.5, 1.8, 1.5);
+    lead.trajectory = Motion::stop_after(25.0, lane_y, 0.0, 8.0, 12.0, 3.0).sample(0.05, 200);
+    assert!(!has_brake_lamps(&lead, 1), "cruising: no brake lights");
+    let braking = lead
+        .trajectory
+        .poses
+        .windows(2)
+        .position(|w| w[1].speed < w[0].speed - 0.05)
+        .expect("it brakes")
+        + 2;
+    assert!(has_brake_lamps(&lead, braking), "braking: brake lights");
+    assert!(
+        has_brake_lamps(&lead, 190),
+        "standing in traffic: brake lights"
+    );
+    let parked = car(2, 25.0, lane_y, 4.5, 1.8, 1.5);
+    assert!(!has_brake_lamps(&parked, 5), "parked: none");
+}

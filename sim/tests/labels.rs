@@ -315,3 +315,26 @@ fn cyclists_ride_ahead_in_the_lane_and_cross_from_the_right_as_causes() {
         );
     }
 }
+
+#[test]
+fn queued_behind_a_lead_at_a_red_light_the_ego_brakes_for_the_lead_but_the_light_is_the_cause() {
+    let cfg = common::small_config();
+    let mut queued = 0;
+    for i in 0..16 {
+        let (acc, _) = simulate_clip(&cfg, 19, i, Scenario::StopNoObject).expect("clip");
+        let first = acc
+            .run
+            .steps
+            .iter()
+            .find(|s| s.reacting)
+            .expect("the ego reacts");
+        if let ego::Binding::Agent(lead) = first.binding {
+            queued += 1;
+            assert!(
+                stops_in_window(&acc, &behaviours_without(&acc, &[lead])),
+                "without the lead the ego still stops at the light"
+            );
+        }
+    }
+    assert!(queued >= 1, "{queued} of 16 clips queue behind a lead");
+}
