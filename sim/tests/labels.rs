@@ -15,7 +15,7 @@ fn behaviours_without(acc: &Accepted, removed: &[usize]) -> Vec<Behaviour> {
     for &i in removed {
         mask[i] = true;
     }
-    let dt = 1.0 / (3.0 * 7.0);
+    let dt = causeway_sim::clip::Timing::new(&common::small_config()).dt;
     let run = ego::simulate(
         &acc.spec.world,
         &acc.spec.agents,
@@ -158,6 +158,14 @@ fn in_multi_cause_clips_no_single_removal_frees_the_ego_but_the_group_does() {
             !stops_in_window(&acc, &behaviours_without(&acc, &group)),
             "removing the group frees the ego"
         );
+        // Minimal: keeping any one member alone still stops the ego (no member is unneeded).
+        for &m in &group {
+            let others: Vec<usize> = group.iter().copied().filter(|&o| o != m).collect();
+            assert!(
+                stops_in_window(&acc, &behaviours_without(&acc, &others)),
+                "member {m} alone still stops the ego"
+            );
+        }
     }
 }
 
@@ -215,4 +223,118 @@ fn recorded_counterfactuals_agree_with_the_risk_set() {
             .count();
         assert_eq!(singles, clip.tracks.len(), "one record per track");
     }
+}
+
+#[test]
+fn many_stops_are_full_stops_and_most_windows_end_inside_the_clip() {
+    let cfg = common::small_config();
+    let (mut stop_clips, mut full_stops, mut end_on_last) = (0, 0, 0);
+    for scenario in [
+        Scenario::CrossingPedestrian,
+        Scenario::Congestion,
+        Scenario::StopNoObject,
+        Scenario::CrossingVehicle,
+        Scenario::ParkedVehicle,
+    ] {
+        for i in 0..6 {
+            let (acc, _) = simulate_clip(&cfg, 16, i, scenario).expect("clip simulates");
+            let w = acc.window.expect("stop clips have a window");
+            stop_clips += 1;
+            let slowest = (w.start..=w.end)
+                .map(|f| acc.factual.speed[f as usize])
+                .fold(f64::MAX, f64::min);
+            if slowest < 0.5 {
+                full_stops += 1;
+            }
+            if w.end as usize == acc.frame_steps.len() - 1 {
+                end_on_last += 1;
+            }
+        }
+    }
+    assert!(
+        full_stops * 5 >= stop_clips,
+        "{full_stops} of {stop_clips} stop clips contain a full stop"
+    );
+    assert!(
+        end_on_last * 2 <= stop_clips,
+        "{end_on_last} of {stop_clips} labelled windows end on the last frame"
+    );
+}
+
+#[test]
+fn a_pedestrian_waiting_at_the_kerb_is_a_cause_while_standing_still_off_the_roadway() {
+    // The waiting variant: when the ego starts to brake its cause stands still on the
+    // sidewalk, so no constant-velocity course and no roadway position points at it.
+    let cfg = common::small_config();
+    let mut waiting = 0;
+    for i in 0..12 {
+        let (acc, _) = simulate_clip(&cfg, 17, i, Scenario::CrossingPedestrian).expect("clip");
+        let Intent::Object(cause) = acc.spec.intent else {
+            panic!("single cause")
+        };
+        let w = acc.window.expect("window");
+        let onset = acc.frame_steps[w.start as usize];
+        let p = acc.spec.agents[cause].trajectory.at(onset);
+        if p.speed == 0.0 && p.y.abs() > acc.spec.world.road.half_road() {
+            waiting += 1;
+            assert!(
+                !stops_in_window(&acc, &behaviours_without(&acc, &[cause])),
+                "without the waiting pedestrian the ego goes"
+            );
+        }
+    }
+    assert!(
+        waiting >= 2,
+        "{waiting} of 12 clips show a waiting pedestrian"
+    );
+}
+
+#[test]
+fn cyclists_ride_ahead_in_the_lane_and_cross_from_the_right_as_causes() {
+    let cfg = common::small_config();
+    for scenario in [Scenario::Congestion, Scenario::CrossingVehicle] {
+        let mut cyclists = 0;
+        for i in 0..14 {
+            let (acc, _) = simulate_clip(&cfg, 18, i, scenario).expect("clip simulates");
+            let Intent::Object(cause) = acc.spec.intent else {
+                panic!("single cause")
+            };
+            if acc.spec.agents[cause].category() == causeway_core::Category::Cyclist {
+                cyclists += 1;
+                assert!(
+                    !stops_in_window(&acc, &behaviours_without(&acc, &[cause])),
+                    "{}: without the cyclist the ego goes",
+                    scenario.as_str()
+                );
+            }
+        }
+        assert!(
+            cyclists >= 1,
+            "{}: a cyclist cause in 14 clips",
+            scenario.as_str()
+        );
+    }
+}
+
+#[test]
+fn queued_behind_a_lead_at_a_red_light_the_ego_brakes_for_the_lead_but_the_light_is_the_cause() {
+    let cfg = common::small_config();
+    let mut queued = 0;
+    for i in 0..16 {
+        let (acc, _) = simulate_clip(&cfg, 19, i, Scenario::StopNoObject).expect("clip");
+        let first = acc
+            .run
+            .steps
+            .iter()
+            .find(|s| s.reacting)
+            .expect("the ego reacts");
+        if let ego::Binding::Agent(lead) = first.binding {
+            queued += 1;
+            assert!(
+                stops_in_window(&acc, &behaviours_without(&acc, &[lead])),
+                "without the lead the ego still stops at the light"
+            );
+        }
+    }
+    assert!(queued >= 1, "{queued} of 16 clips queue behind a lead");
 }
