@@ -1,0 +1,347 @@
+//! One clip: the frame player with its boxes, the paper's Fig. 5 risk chart, what-if removals,
+//! the timeline and the label panel, all keyed on the frame index.
+//!
+//! Why it is shaped so: one [`ClipState`] (a bundle of `Copy` signals) is created when the
+//! clip's detail arrives and handed to every panel, so the frame, the hovered object, the
+//! removal set and the label are each one signal that every panel reads — hovering a bar
+//! highlights its box because both read `hover`. The detail itself never changes while the
+//! view is open (a new model or operator reloads the view).
+
+pub mod keys;
+mod label;
+mod player;
+mod risk_chart;
+mod timeline;
+mod whatif;
+
+use causeway_core::api::{ClipDetail, ClipKey, ClipList, WindowScores};
+use causeway_core::{Behaviour, TrackId};
+use leptos::prelude::*;
+use leptos::task::spawn_local;
+
+use crate::api;
+use crate::app::session;
+use crate::format::{track_colour, wire, words};
+use crate::route;
+
+pub use whatif::WhatIf;
+
+/// Everything the clip's panels share.
+#[derive(Debug, Clone, Copy)]
+pub struct ClipState {
+    pub detail: StoredValue<ClipDetail>,
+    pub frame: RwSignal<u32>,
+    pub playing: RwSignal<bool>,
+    pub speed: RwSignal<f64>,
+    pub hover: RwSignal<Option<TrackId>>,
+    /// The what-if removal set (sorted).
+    pub removed: RwSignal<Vec<TrackId>>,
+    pub whatif: RwSignal<WhatIf>,
+    pub tried: RwSignal<Vec<whatif::Tried>>,
+    /// The window whose numbers the chart shows: the one ending at the current frame.
+    pub window: Memo<Option<WindowScores>>,
+    pub label: label::LabelCtl,
+    pub loaded: RwSignal<u32>,
+    pub can_review: bool,
+}
+
+impl ClipState {
+    pub fn frame_count(&self) -> u32 {
+        self.detail.with_value(|d| d.frames.len() as u32)
+    }
+    pub fn window_len(&self) -> u32 {
+        self.detail.with_value(|d| d.window_len)
+    }
+    pub fn threshold(&self) -> f32 {
+        self.detail.with_value(|d| {
+            d.results
+                .as_ref()
+                .map(|r| r.threshold)
+                .unwrap_or(causeway_core::decision::DEFAULT_THRESHOLD)
+        })
+    }
+    pub fn colour(&self, track: TrackId) -> &'static str {
+        self.detail
+            .with_value(|d| track_colour(d.tracks.iter().position(|t| t.id == track).unwrap_or(0)))
+    }
+    pub fn category(&self, track: TrackId) -> Option<causeway_core::Category> {
+        self.detail
+            .with_value(|d| d.tracks.iter().find(|t| t.id == track).map(|t| t.category))
+    }
+    /// "pedestrian 3", for hovers and lists.
+    pub fn track_name(&self, track: TrackId) -> String {
+        match self.category(track) {
+            Some(c) => format!("{} {track}", crate::format::category(c)),
+            None => format!("object {track}"),
+        }
+    }
+    /// The objects of the current window, in the chart's (and the number keys') order.
+    pub fn window_tracks(&self) -> Vec<TrackId> {
+        self.window.with_untracked(|w| {
+            w.as_ref()
+                .map(|w| w.scores.iter().map(|s| s.track).collect())
+                .unwrap_or_default()
+        })
+    }
+    pub fn toggle_removed(&self, track: TrackId) {
+        self.removed.update(|r| {
+            if let Some(i) = r.iter().position(|t| *t == track) {
+                r.remove(i);
+            } else {
+                r.push(track);
+                r.sort();
+            }
+        });
+    }
+}
+
+/// The window the chart shows at `frame`: the one ending there, else the nearest earlier one,
+/// else the first.
+pub fn window_at(windows: &[WindowScores], frame: u32) -> Option<WindowScores> {
+    windows
+        .iter()
+        .filter(|w| w.window.end_frame <= frame)
+        .max_by_key(|w| w.window.end_frame)
+        .or_else(|| windows.iter().min_by_key(|w| w.window.end_frame))
+        .cloned()
+}
+
+/// The frame a clip is judged at (as the server's list does): the last `stop` frame of the
+/// labelled window, else the last frame.
+pub fn judged_frame(d: &ClipDetail) -> u32 {
+    let last = d.frames.len().saturating_sub(1) as u32;
+    match d.labelled_window {
+        Some(w) => (w.start..=w.end.min(last))
+            .rev()
+            .find(|&f| {
+                d.frames
+                    .get(f as usize)
+                    .is_some_and(|fr| fr.behaviour == Behaviour::Stop)
+            })
+            .unwrap_or(w.end.min(last)),
+        None => last,
+    }
+}
+
+/// `?model=&operator=` of the current URL, to carry to another clip or page.
+pub fn carried_query(pairs: &[(String, String)]) -> String {
+    let kept: Vec<(String, String)> = pairs
+        .iter()
+        .filter(|(k, _)| k == "model" || k == "operator")
+        .cloned()
+        .collect();
+    route::encode_query(&kept)
+}
+
+fn with_query(path: String, q: &str) -> String {
+    if q.is_empty() {
+        path
+    } else {
+        format!("{path}?{q}")
+    }
+}
+
+#[component]
+pub fn ClipView(id: ClipKey) -> impl IntoView {
+    let loc = route::location();
+    let which = Memo::new(move |_| carried_query(&loc.pairs()));
+    let detail = RwSignal::new(None::<Result<ClipDetail, api::ApiError>>);
+    Effect::new(move |_| {
+        let q = which.get();
+        detail.set(None);
+        spawn_local(async move {
+            detail.set(Some(
+                api::get::<ClipDetail>(&with_query(format!("/api/clips/{id}"), &q)).await,
+            ));
+        });
+    });
+    view! {
+        <section class="clip-view">
+            {move || match detail.get() {
+                None => view! { <p class="loading">"Loading the clip (scoring it first if no model has yet — a few seconds)…"</p> }.into_any(),
+                Some(Err(e)) => view! { <p class="error">{e.message}" "<a href="/clips">"Back to the clips."</a></p> }.into_any(),
+                Some(Ok(d)) => view! { <ClipLoaded d=d /> }.into_any(),
+            }}
+        </section>
+    }
+}
+
+#[component]
+fn ClipLoaded(d: ClipDetail) -> impl IntoView {
+    let session = session();
+    let loc = route::location();
+    let id = d.id;
+    let pairs = loc.pairs_untracked();
+    let start = route::get(&pairs, "frame")
+        .and_then(|f| f.parse::<u32>().ok())
+        .filter(|f| (*f as usize) < d.frames.len())
+        .unwrap_or_else(|| judged_frame(&d));
+    let windows = d
+        .results
+        .as_ref()
+        .map(|r| r.windows.clone())
+        .unwrap_or_default();
+    let label = label::LabelCtl::new(&d);
+    let detail = StoredValue::new(d);
+    let frame = RwSignal::new(start);
+    let s = ClipState {
+        detail,
+        frame,
+        playing: RwSignal::new(false),
+        speed: RwSignal::new(1.0),
+        hover: RwSignal::new(None),
+        removed: RwSignal::new(Vec::new()),
+        whatif: RwSignal::new(WhatIf::Off),
+        tried: RwSignal::new(Vec::new()),
+        window: Memo::new(move |_| window_at(&windows, frame.get())),
+        label,
+        loaded: RwSignal::new(0),
+        can_review: session.can_review(),
+    };
+    whatif::run(s);
+    // The frame in the URL, whenever the player rests.
+    Effect::new(move |_| {
+        let f = s.frame.get();
+        if !s.playing.get() {
+            route::replace_query(&route::with(
+                &route::location().pairs_untracked(),
+                "frame",
+                &f.to_string(),
+            ));
+        }
+    });
+    // J / K: the clip list of the current filter.
+    let neighbours = RwSignal::new(Vec::<ClipKey>::new());
+    let filter = session.last_filter.get_untracked();
+    spawn_local(async move {
+        let sep = if filter.is_empty() { "" } else { "&" };
+        if let Ok(list) = api::get::<ClipList>(&format!("/api/clips?{filter}{sep}limit=1000")).await
+        {
+            neighbours.set(list.items.iter().map(|i| i.id).collect());
+        }
+    });
+    let go_to = move |delta: i32| {
+        let ids = neighbours.get_untracked();
+        let Some(pos) = ids.iter().position(|k| *k == id) else {
+            return;
+        };
+        let next = pos as i64 + delta as i64;
+        if next >= 0 && (next as usize) < ids.len() {
+            let q = carried_query(&route::location().pairs_untracked());
+            route::navigate(&with_query(format!("/clips/{}", ids[next as usize]), &q));
+        }
+    };
+    let handle = window_event_listener(leptos::ev::keydown, move |ev| {
+        if session.help_open.get_untracked() {
+            return;
+        }
+        if keys::handle(s, &ev, go_to) {
+            ev.prevent_default();
+        }
+    });
+    on_cleanup(move || handle.remove());
+
+    let position = move || {
+        let ids = neighbours.get();
+        match ids.iter().position(|k| *k == id) {
+            Some(p) => format!("{} of {} in the filter", p + 1, ids.len()),
+            None if ids.is_empty() => String::new(),
+            None => "not in the current filter".into(),
+        }
+    };
+    let back = move || {
+        let f = session.last_filter.get();
+        if f.is_empty() {
+            "/clips".to_owned()
+        } else {
+            format!("/clips?{f}")
+        }
+    };
+    let present = move || with_query(format!("/present/{id}"), &carried_query(&loc.pairs()));
+    let (title, meta) = detail.with_value(|d| {
+        (
+            d.clip.to_string(),
+            format!(
+                "{} · {} · {} · {} frames at {} fps",
+                d.dataset,
+                words(&wire(&d.scenario)),
+                wire(&d.split),
+                d.frames.len(),
+                d.fps
+            ),
+        )
+    });
+    view! {
+        <div class="clip-head">
+            <a href=back>"← clips"</a>
+            <h1>{title}</h1>
+            <span class="meta">{meta}</span>
+            <span class="spacer"></span>
+            <ModelPicker s=s />
+            <button title="previous clip (K)" on:click=move |_| go_to(-1)>"‹ K"</button>
+            <span class="meta">{position}</span>
+            <button title="next clip (J)" on:click=move |_| go_to(1)>"J ›"</button>
+            <a class="button" href=present>"Present"</a>
+        </div>
+        {detail.with_value(|d| d.results.is_none()).then(|| view! {
+            <p class="error">"No results for this model and operator on this clip, and the server could not compute them (is a model served?)."</p>
+        })}
+        <div class="clip-main">
+            <div class="cell-player"><player::FramePlayer s=s /></div>
+            <div class="cell-chart">
+                <risk_chart::RiskChart s=s />
+                <whatif::WhatIfPanel s=s />
+            </div>
+            <div class="cell-label"><label::LabelPanel s=s /></div>
+            <div class="cell-timeline"><timeline::Timeline s=s /></div>
+        </div>
+    }
+}
+
+/// Model × operator of the numbers shown; another one reloads the clip.
+#[component]
+fn ModelPicker(s: ClipState) -> impl IntoView {
+    let options: Vec<(String, String, String)> = s.detail.with_value(|d| {
+        d.available
+            .iter()
+            .map(|(m, op)| {
+                (
+                    format!("{}|{}", m.name, op.as_str()),
+                    m.name.clone(),
+                    op.as_str().to_owned(),
+                )
+            })
+            .collect()
+    });
+    let current = s.detail.with_value(|d| {
+        d.results
+            .as_ref()
+            .map(|r| {
+                format!(
+                    "{}|{}",
+                    r.provenance.model.name,
+                    r.provenance.operator.as_str()
+                )
+            })
+            .unwrap_or_default()
+    });
+    if options.len() <= 1 {
+        let label = current.replace('|', " · ");
+        return view! { <span class="meta" data-testid="model">{label}</span> }.into_any();
+    }
+    view! {
+        <select data-testid="model" on:change=move |ev| {
+            let v = event_target_value(&ev);
+            if let Some((m, op)) = v.split_once('|') {
+                let pairs = route::with(&route::with(&route::location().pairs_untracked(), "model", m), "operator", op);
+                route::navigate(&format!("{}?{}", route::location().path.get_untracked(), route::encode_query(&pairs)));
+            }
+        }>
+            {options.into_iter().map(|(v, m, op)| {
+                let sel = v == current;
+                view! { <option value=v selected=sel>{format!("{m} · {op}")}</option> }
+            }).collect_view()}
+        </select>
+    }
+    .into_any()
+}

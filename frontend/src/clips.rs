@@ -1,0 +1,351 @@
+//! The clip list: a filter sidebar (with how many clips each value would keep) and a grid of
+//! thumbnails carrying each clip's verdict and margin.
+//!
+//! Why it is shaped so: the URL's query *is* the filter — the sidebar only rewrites it, and the
+//! list is fetched from `/api/clips?<the same query>` — so a filtered view can be bookmarked
+//! and shared, and J / K in the clip view walk the same list.
+
+use causeway_core::Operator;
+use causeway_core::api::{ClipList, ClipListItem, DatasetInfo, ModelInfo, Verdict};
+use leptos::prelude::*;
+use leptos::task::spawn_local;
+
+use crate::api;
+use crate::app::session;
+use crate::format::{percent, wire, words};
+use crate::route;
+
+const PAGE: u64 = 48;
+
+/// The query keys the list route understands (anything else in the URL is not sent).
+const FILTER_KEYS: &[&str] = &[
+    "dataset",
+    "split",
+    "scenario",
+    "cause",
+    "model",
+    "operator",
+    "verdict",
+    "iou",
+    "margin_below",
+    "reviewed",
+    "bucket",
+    "sort",
+];
+
+pub fn filter_query(pairs: &[(String, String)]) -> String {
+    let kept: Vec<(String, String)> = pairs
+        .iter()
+        .filter(|(k, _)| FILTER_KEYS.contains(&k.as_str()))
+        .cloned()
+        .collect();
+    route::encode_query(&kept)
+}
+
+#[component]
+pub fn ClipsPage() -> impl IntoView {
+    let loc = route::location();
+    let session = session();
+    let list = RwSignal::new(None::<Result<ClipList, api::ApiError>>);
+    let datasets = RwSignal::new(Vec::<DatasetInfo>::new());
+    let models = RwSignal::new(Vec::<ModelInfo>::new());
+    spawn_local(async move {
+        if let Ok(d) = api::get("/api/datasets").await {
+            datasets.set(d);
+        }
+        if let Ok(m) = api::get("/api/models").await {
+            models.set(m);
+        }
+    });
+    let query = Memo::new(move |_| {
+        let pairs = loc.pairs();
+        (
+            filter_query(&pairs),
+            route::get(&pairs, "offset")
+                .and_then(|o| o.parse::<u64>().ok())
+                .unwrap_or(0),
+        )
+    });
+    let generation = StoredValue::new(0u64);
+    Effect::new(move |_| {
+        let (filter, offset) = query.get();
+        session.last_filter.set(filter.clone());
+        generation.update_value(|g| *g += 1);
+        let mine = generation.get_value();
+        spawn_local(async move {
+            let sep = if filter.is_empty() { "" } else { "&" };
+            let r = api::get::<ClipList>(&format!(
+                "/api/clips?{filter}{sep}limit={PAGE}&offset={offset}"
+            ))
+            .await;
+            if generation.try_get_value() == Some(mine) {
+                list.set(Some(r));
+            }
+        });
+    });
+    view! {
+        <div class="clips-layout">
+            <FilterSidebar list=list datasets=datasets models=models />
+            <section class="clip-grid-wrap">
+                {move || match list.get() {
+                    None => view! { <p class="loading">"Loading clips…"</p> }.into_any(),
+                    Some(Err(e)) => view! { <p class="error">{e.message}</p> }.into_any(),
+                    Some(Ok(l)) => view! { <ClipGrid list=l offset=query.get().1 /> }.into_any(),
+                }}
+            </section>
+        </div>
+    }
+}
+
+/// One facet: its values with counts; clicking a value filters on it, clicking again clears it.
+#[component]
+fn FacetGroup(title: &'static str, key: &'static str, values: Vec<(String, u64)>) -> impl IntoView {
+    let loc = route::location();
+    let active = move || route::get(&loc.pairs(), key).map(str::to_owned);
+    view! {
+        <fieldset class="facet" data-testid=format!("facet-{key}")>
+            <legend>
+                {title}
+                {move || active().map(|_| view! {
+                    <button class="link clear" on:click=move |_| route::navigate(&format!("/clips?{}", route::encode_query(&route::with(&route::with(&loc.pairs(), key, ""), "offset", "")))) >"clear"</button>
+                })}
+            </legend>
+            {values
+                .into_iter()
+                .map(|(value, n)| {
+                    let v = value.clone();
+                    let v2 = value.clone();
+                    let label = if key == "bucket" {
+                        causeway_core::api::Bucket::parse(&value).map(|b| b.describe().to_owned()).unwrap_or_else(|| words(&value))
+                    } else {
+                        words(&value)
+                    };
+                    view! {
+                        <button
+                            class="facet-value"
+                            data-testid=format!("filter-{key}-{value}")
+                            class:on=move || active().as_deref() == Some(v.as_str())
+                            on:click=move |_| {
+                                let now = active();
+                                let next = if now.as_deref() == Some(v2.as_str()) { "" } else { v2.as_str() };
+                                let pairs = route::with(&route::with(&loc.pairs(), key, next), "offset", "");
+                                route::navigate(&format!("/clips?{}", route::encode_query(&pairs)));
+                            }
+                        >
+                            <span>{label}</span>
+                            <span class="count">{n}</span>
+                        </button>
+                    }
+                })
+                .collect_view()}
+        </fieldset>
+    }
+}
+
+/// A `<select>` that writes one query key.
+#[component]
+fn SelectFilter(
+    title: &'static str,
+    key: &'static str,
+    options: Signal<Vec<(String, String)>>,
+    any: &'static str,
+) -> impl IntoView {
+    let loc = route::location();
+    view! {
+        <label class="select-filter">
+            <span>{title}</span>
+            <select
+                data-testid=format!("select-{key}")
+                on:change=move |ev| {
+                    let pairs = route::with(&route::with(&loc.pairs(), key, &event_target_value(&ev)), "offset", "");
+                    route::navigate(&format!("/clips?{}", route::encode_query(&pairs)));
+                }
+            >
+                <option value="" selected=move || route::get(&loc.pairs(), key).is_none()>{any}</option>
+                {move || {
+                    let current = route::get(&loc.pairs(), key).map(str::to_owned);
+                    options
+                        .get()
+                        .into_iter()
+                        .map(|(value, label)| {
+                            let sel = current.as_deref() == Some(value.as_str());
+                            view! { <option value=value selected=sel>{label}</option> }
+                        })
+                        .collect_view()
+                }}
+            </select>
+        </label>
+    }
+}
+
+#[component]
+fn FilterSidebar(
+    list: RwSignal<Option<Result<ClipList, api::ApiError>>>,
+    datasets: RwSignal<Vec<DatasetInfo>>,
+    models: RwSignal<Vec<ModelInfo>>,
+) -> impl IntoView {
+    let dataset_options = Signal::derive(move || {
+        datasets
+            .get()
+            .into_iter()
+            .map(|d| (d.name.clone(), format!("{} ({})", d.name, d.clips)))
+            .collect()
+    });
+    let model_options = Signal::derive(move || {
+        models
+            .get()
+            .into_iter()
+            .map(|m| {
+                let note = if m.stale {
+                    " (superseded)"
+                } else if m.served {
+                    ""
+                } else {
+                    " (stored results only)"
+                };
+                (m.name.clone(), format!("{}{note}", m.name))
+            })
+            .collect()
+    });
+    let operator_options = Signal::derive(|| {
+        Operator::ALL
+            .iter()
+            .map(|o| (o.as_str().to_owned(), o.as_str().to_owned()))
+            .collect()
+    });
+    let margin_options = Signal::derive(|| {
+        ["0.05", "0.1", "0.2", "0.3"]
+            .iter()
+            .map(|m| (m.to_string(), format!("below {m}")))
+            .collect()
+    });
+    let sort_options = Signal::derive(|| {
+        [
+            ("clip", "clip id"),
+            ("margin", "margin, smallest first"),
+            ("-margin", "margin, largest first"),
+            ("p_go", "factual P(go), lowest first"),
+            ("scenario", "scenario"),
+        ]
+        .iter()
+        .map(|(v, l)| (v.to_string(), l.to_string()))
+        .collect()
+    });
+    view! {
+        <aside class="sidebar" data-testid="filters">
+            <SelectFilter title="Data set" key="dataset" options=dataset_options any="all data sets" />
+            <SelectFilter title="Model" key="model" options=model_options any="first served model" />
+            <SelectFilter title="Operator" key="operator" options=operator_options any="conv-mask (default)" />
+            <SelectFilter title="Margin" key="margin_below" options=margin_options any="any margin" />
+            <SelectFilter title="Sort" key="sort" options=sort_options any="clip id" />
+            {move || {
+                list.with(|l| match l {
+                    Some(Ok(l)) => {
+                        let f = l.facets.clone();
+                        view! {
+                            <FacetGroup title="Verdict" key="verdict" values=f.verdict />
+                            <FacetGroup title="Triage" key="bucket" values=f.bucket />
+                            <FacetGroup title="Scenario" key="scenario" values=f.scenario />
+                            <FacetGroup title="Cause" key="cause" values=f.cause />
+                            <FacetGroup title="Split" key="split" values=f.split />
+                            <FacetGroup title="Reviewed" key="reviewed" values=f.reviewed />
+                        }
+                        .into_any()
+                    }
+                    _ => ().into_any(),
+                })
+            }}
+        </aside>
+    }
+}
+
+fn verdict_words(v: Option<Verdict>) -> (&'static str, &'static str) {
+    match v {
+        Some(Verdict::Correct) => ("correct", "✓ correct"),
+        Some(Verdict::Wrong) => ("wrong", "✗ wrong"),
+        Some(Verdict::Abstained) => ("abstained", "– abstained"),
+        None => ("none", "not scored yet"),
+    }
+}
+
+#[component]
+fn ClipGrid(list: ClipList, offset: u64) -> impl IntoView {
+    let loc = route::location();
+    let total = list.total;
+    let shown = list.items.len() as u64;
+    let model_note = match &list.model {
+        Some(m) => format!("verdicts of {} · {}", m.name, list.operator.as_str()),
+        None => "no model has results for these clips yet".into(),
+    };
+    let page_link = move |to: u64| {
+        let pairs = route::with(
+            &loc.pairs_untracked(),
+            "offset",
+            &if to == 0 {
+                String::new()
+            } else {
+                to.to_string()
+            },
+        );
+        format!("/clips?{}", route::encode_query(&pairs))
+    };
+    if list.items.is_empty() {
+        return view! { <p class="empty" data-testid="clip-count">"No clip matches this filter. Clear a filter on the left to see more."</p> }.into_any();
+    }
+    view! {
+        <div class="grid-head">
+            <span data-testid="clip-count">{format!("{}–{} of {total} clips", offset + 1, offset + shown)}</span>
+            <span class="hint">{model_note}</span>
+            <span class="spacer"></span>
+            {(offset > 0).then(|| view! { <a class="button" href=page_link(offset.saturating_sub(PAGE))>"← previous"</a> })}
+            {(offset + shown < total).then(|| view! { <a class="button" href=page_link(offset + PAGE)>"next →"</a> })}
+        </div>
+        <div class="clip-grid">
+            {list.items.into_iter().map(|item| view! { <ClipCard item=item /> }).collect_view()}
+        </div>
+    }
+    .into_any()
+}
+
+#[component]
+fn ClipCard(item: ClipListItem) -> impl IntoView {
+    let loc = route::location();
+    let (class, words_) = verdict_words(item.verdict);
+    let carry: Vec<(String, String)> = loc
+        .pairs_untracked()
+        .into_iter()
+        .filter(|(k, _)| k == "model" || k == "operator")
+        .collect();
+    let q = route::encode_query(&carry);
+    let href = if q.is_empty() {
+        format!("/clips/{}", item.id)
+    } else {
+        format!("/clips/{}?{q}", item.id)
+    };
+    let margin = item
+        .margin
+        .map(|m| format!("margin {m:.2}"))
+        .unwrap_or_default();
+    let p_go = item
+        .factual_p_go
+        .map(|p| format!("P(go) {}", percent(p as f64)))
+        .unwrap_or_default();
+    view! {
+        <a class="clip-card" href=href data-testid="clip-card" data-verdict=class>
+            <img src=item.thumbnail.clone() alt=format!("clip {}", item.clip) loading="lazy" />
+            <div class="card-text">
+                <strong>{item.clip.to_string()}</strong>
+                <span class=format!("verdict v-{class}")>{words_}</span>
+                <span class="meta">{words(&wire(&item.scenario))}</span>
+                <span class="meta num">{margin}" "{p_go}</span>
+                {item.reviewed.then(|| view! { <span class="reviewed">"reviewed"</span> })}
+            </div>
+        </a>
+    }
+}
+
+impl route::Location {
+    pub fn pairs_untracked(&self) -> Vec<(String, String)> {
+        route::parse_query(&self.query.get_untracked())
+    }
+}

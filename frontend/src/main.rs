@@ -1,0 +1,27 @@
+//! # causeway-frontend
+//!
+//! The browser explorer: a Leptos client-side app compiled to wasm32 and served as static files
+//! by `causeway serve`. It answers "who made the driver stop?" for one clip at a time (player,
+//! boxes, the paper's Fig. 5 risk chart, live what-if removals, the timeline, labelling) and
+//! for the whole data set (the evaluation table, the filtered clip list).
+//!
+//! Why it is shaped so: every JSON body is a type of `causeway_core::api` (never a copy), and
+//! every verdict is drawn with `causeway_core::decision`, so the browser cannot disagree with
+//! the server or the command line. Routing is a small hand-written router over the History
+//! API ([`route`]) because every view is a bookmarkable URL and the app has five pages. The
+//! pure parts (URL parsing, captions, formatting) are plain functions tested natively.
+
+mod api;
+mod app;
+mod caption;
+mod clip;
+mod clips;
+mod format;
+mod login;
+mod overview;
+mod present;
+mod route;
+
+fn main() {
+    leptos::mount::mount_to_body(app::App);
+}

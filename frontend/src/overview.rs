@@ -1,0 +1,315 @@
+//! The overview: the evaluation table as a person reads it (the model against its baselines,
+//! one scenario at a time, with a chart of mAcc over every scenario) and how far review is.
+//!
+//! Why it is shaped so: the table is `causeway_core::table::Table`, the very struct
+//! `causeway evaluate --json` prints, so the browser shows the command line's numbers. A
+//! scenario × method × five-metric grid is too wide for 1280 px, so the table shows one
+//! scenario (tabs) and the chart shows all of them.
+
+use causeway_core::Scenario;
+use causeway_core::api::{DatasetInfo, MetricsResponse};
+use causeway_core::table::{MethodKind, MethodRow, Table};
+use leptos::prelude::*;
+use leptos::task::spawn_local;
+
+use crate::api;
+use crate::format::{metric, percent, wire, words};
+use crate::route;
+
+#[component]
+pub fn Overview() -> impl IntoView {
+    let loc = route::location();
+    let datasets = RwSignal::new(None::<Result<Vec<DatasetInfo>, api::ApiError>>);
+    spawn_local(async move { datasets.set(Some(api::get("/api/datasets").await)) });
+    let metrics = RwSignal::new(None::<Result<MetricsResponse, api::ApiError>>);
+    let selected = Memo::new(move |_| {
+        let pairs = loc.pairs();
+        let ds = datasets.with(|d| match d {
+            Some(Ok(list)) => list.first().map(|d| {
+                (
+                    d.name.clone(),
+                    d.splits.iter().map(|(s, _)| wire(s)).collect::<Vec<_>>(),
+                )
+            }),
+            _ => None,
+        });
+        ds.map(|(first, splits)| {
+            let dataset = route::get(&pairs, "dataset")
+                .map(str::to_owned)
+                .unwrap_or(first);
+            let split = route::get(&pairs, "split")
+                .map(str::to_owned)
+                .unwrap_or_else(|| {
+                    if splits.iter().any(|s| s == "test") {
+                        "test".into()
+                    } else {
+                        splits.first().cloned().unwrap_or_default()
+                    }
+                });
+            (dataset, split)
+        })
+    });
+    Effect::new(move |_| {
+        if let Some((dataset, split)) = selected.get() {
+            metrics.set(None);
+            spawn_local(async move {
+                let url = format!(
+                    "/api/metrics?dataset={}&split={}",
+                    api::q(&dataset),
+                    api::q(&split)
+                );
+                metrics.set(Some(api::get(&url).await));
+            });
+        }
+    });
+    view! {
+        <section class="overview">
+            <h1>"Who made the driver stop? — evaluation"</h1>
+            {move || match datasets.get() {
+                None => view! { <p class="loading">"Loading data sets…"</p> }.into_any(),
+                Some(Err(e)) => view! { <p class="error">{e.message}</p> }.into_any(),
+                Some(Ok(list)) if list.is_empty() => view! {
+                    <p class="empty">"No data set is imported yet. Run "<code>"causeway import DIR"</code>" and reload."</p>
+                }.into_any(),
+                Some(Ok(list)) => view! { <DatasetPicker list=list selected=selected /> }.into_any(),
+            }}
+            {move || match metrics.get() {
+                None if selected.get().is_some() => view! { <p class="loading">"Computing the evaluation table…"</p> }.into_any(),
+                None => ().into_any(),
+                Some(Err(e)) => view! { <p class="error">{e.message}</p> }.into_any(),
+                Some(Ok(m)) => view! { <Evaluation m=m /> }.into_any(),
+            }}
+        </section>
+    }
+}
+
+#[component]
+fn DatasetPicker(
+    list: Vec<DatasetInfo>,
+    selected: Memo<Option<(String, String)>>,
+) -> impl IntoView {
+    let loc = route::location();
+    let current = move || selected.get().unwrap_or_default();
+    view! {
+        <div class="picker">
+            {list
+                .into_iter()
+                .map(|d| {
+                    let name = d.name.clone();
+                    let splits = d.splits.clone();
+                    view! {
+                        <span class="dataset">
+                            <strong>{d.name.clone()}</strong>
+                            {format!(" · {} clips · split ", d.clips)}
+                            {splits
+                                .into_iter()
+                                .map(|(split, n)| {
+                                    let s = wire(&split);
+                                    let (name, s2, s3) = (name.clone(), s.clone(), s.clone());
+                                    let n1 = name.clone();
+                                    view! {
+                                        <button
+                                            class="chip"
+                                            class:on=move || current() == (n1.clone(), s2.clone())
+                                            on:click=move |_| {
+                                                let pairs = route::with(&loc.pairs(), "dataset", &name);
+                                                route::replace_query(&route::with(&pairs, "split", &s3));
+                                            }
+                                        >
+                                            {format!("{s} ({n})")}
+                                        </button>
+                                    }
+                                })
+                                .collect_view()}
+                        </span>
+                    }
+                })
+                .collect_view()}
+        </div>
+    }
+}
+
+fn method_label(row: &MethodRow) -> String {
+    let kind = match row.kind {
+        MethodKind::Intervention => "",
+        MethodKind::Attention => " (attention)",
+        MethodKind::Baseline if row.oracle_state => " (baseline, reads exact simulator state)",
+        MethodKind::Baseline => " (baseline)",
+    };
+    format!("{}{kind}", row.method)
+}
+
+#[component]
+fn Evaluation(m: MetricsResponse) -> impl IntoView {
+    let table = m.table.clone();
+    let scenario = RwSignal::new(table.scenarios.first().copied());
+    let progress = if m.total_clips > 0 {
+        m.reviewed_clips as f64 / m.total_clips as f64
+    } else {
+        0.0
+    };
+    let override_note = if m.overridden_clips > 0 {
+        format!(
+            "Ground truth of {} clip(s) is a reviewer's label, not the data set's: these numbers include reviewers' corrections.",
+            m.overridden_clips
+        )
+    } else {
+        "No reviewer's label overrides the data set's ground truth yet: these are the data set's numbers.".into()
+    };
+    let t2 = table.clone();
+    view! {
+        <div class="review-progress" data-testid="review-progress">
+            <div class="bar"><div class="fill" style:width=format!("{:.1}%", progress * 100.0)></div></div>
+            <span>
+                {format!("{} of {} clips reviewed ({})", m.reviewed_clips, m.total_clips, percent(progress))}
+                {(m.disagreeing_clips > 0).then(|| format!(" · {} disagree with the data set", m.disagreeing_clips))}
+            </span>
+        </div>
+        <p class="note" data-testid="override-note">{override_note}</p>
+        <div class="overview-grid">
+            <div>
+                <div class="tabs">
+                    {table
+                        .scenarios
+                        .iter()
+                        .map(|s| {
+                            let s = *s;
+                            let n = table.clips.get(&s).copied().unwrap_or(0);
+                            view! {
+                                <button class="tab" class:on=move || scenario.get() == Some(s) on:click=move |_| scenario.set(Some(s))>
+                                    {format!("{} ({n})", words(&wire(&s)))}
+                                </button>
+                            }
+                        })
+                        .collect_view()}
+                </div>
+                {move || scenario.get().map(|s| view! { <MetricsTable table=table.clone() scenario=s /> })}
+                <p class="hint">
+                    {format!(
+                        "Split {} of {} · window T = {} frames · go when P(go) > {}. Acc@0.5 / Acc@0.75: the named object overlaps a ground-truth risk object with IoU ≥ 0.5 / 0.75; mAcc averages over IoU 0.5–0.95; false alarms: windows where no object is to blame but one is named.",
+                        wire(&t2.split), t2.dataset, t2.window_len, t2.threshold
+                    )}
+                </p>
+            </div>
+            <MaccChart table=t2.clone() />
+        </div>
+    }
+}
+
+#[component]
+fn MetricsTable(table: Table, scenario: Scenario) -> impl IntoView {
+    // Best value per column, to bold it (false alarms: lowest).
+    let rows: Vec<(String, [Option<f64>; 5])> = table
+        .methods
+        .iter()
+        .map(|r| {
+            let m = r.scenarios.get(&scenario);
+            (
+                method_label(r),
+                [
+                    m.and_then(|m| m.acc_50),
+                    m.and_then(|m| m.acc_75),
+                    m.and_then(|m| m.macc),
+                    m.and_then(|m| m.f1),
+                    m.and_then(|m| m.false_alarm),
+                ],
+            )
+        })
+        .collect();
+    let best: Vec<Option<f64>> = (0..5)
+        .map(|c| {
+            let vals = rows.iter().filter_map(|(_, v)| v[c]);
+            if c == 4 {
+                vals.reduce(f64::min)
+            } else {
+                vals.reduce(f64::max)
+            }
+        })
+        .collect();
+    view! {
+        <table class="metrics" data-testid="metrics-table">
+            <thead>
+                <tr><th>"method"</th><th>"Acc@0.5"</th><th>"Acc@0.75"</th><th>"mAcc"</th><th>"F1"</th><th>"false alarms"</th></tr>
+            </thead>
+            <tbody>
+                {rows
+                    .into_iter()
+                    .map(|(name, vals)| {
+                        let best = best.clone();
+                        view! {
+                            <tr>
+                                <td class="method">{name}</td>
+                                {vals
+                                    .iter()
+                                    .enumerate()
+                                    .map(|(c, v)| view! { <td class="num" class:best=v.is_some() && *v == best[c]>{metric(*v)}</td> })
+                                    .collect_view()}
+                            </tr>
+                        }
+                    })
+                    .collect_view()}
+            </tbody>
+        </table>
+    }
+}
+
+/// mAcc of every method in every scenario: grouped horizontal bars.
+#[component]
+fn MaccChart(table: Table) -> impl IntoView {
+    const COLOURS: [&str; 7] = [
+        "#0072B2", "#E69F00", "#56B4E9", "#CC79A7", "#F0E442", "#009E73", "#D55E00",
+    ];
+    let methods: Vec<&MethodRow> = table.methods.iter().collect();
+    let row_h = 9.0;
+    let group_h = methods.len() as f64 * row_h + 14.0;
+    let left = 130.0;
+    let width = 420.0;
+    let height = table.scenarios.len() as f64 * group_h + 30.0;
+    let bar_w = width - left - 40.0;
+    let groups = table
+        .scenarios
+        .iter()
+        .enumerate()
+        .map(|(g, s)| {
+            let y0 = 8.0 + g as f64 * group_h;
+            let bars = methods
+                .iter()
+                .enumerate()
+                .map(|(i, r)| {
+                    let v = r.scenarios.get(s).and_then(|m| m.macc);
+                    let y = y0 + 12.0 + i as f64 * row_h;
+                    let w = v.unwrap_or(0.0) * bar_w;
+                    view! {
+                        <rect x=left y=y width=w height=row_h - 2.0 fill=COLOURS[i % COLOURS.len()]>
+                            <title>{format!("{} · {}: mAcc {}", r.method, words(&wire(s)), metric(v))}</title>
+                        </rect>
+                        <text x=left + w + 3.0 y=y + row_h - 3.0 class="tick">{metric(v)}</text>
+                    }
+                })
+                .collect_view();
+            view! {
+                <text x=0 y=y0 + 10.0 class="group">{words(&wire(s))}</text>
+                {bars}
+            }
+        })
+        .collect_view();
+    view! {
+        <figure class="chart">
+            <figcaption>"mAcc per scenario"</figcaption>
+            <svg viewBox=format!("0 0 {width} {height}") data-testid="metrics-chart">
+                {groups}
+                <line x1=left y1=height - 22.0 x2=left + bar_w y2=height - 22.0 stroke="#444" />
+                <text x=left y=height - 8.0 class="tick">"0"</text>
+                <text x=left + bar_w / 2.0 y=height - 8.0 class="tick">"50 %"</text>
+                <text x=left + bar_w - 16.0 y=height - 8.0 class="tick">"100 %"</text>
+            </svg>
+            <ul class="legend">
+                {methods
+                    .iter()
+                    .enumerate()
+                    .map(|(i, r)| view! { <li><span class="swatch" style:background=COLOURS[i % COLOURS.len()]></span>{r.method.clone()}</li> })
+                    .collect_view()}
+            </ul>
+        </figure>
+    }
+}
