@@ -31,16 +31,20 @@ impl Session {
     }
     /// Reloads `GET /api/session` (after login or logout).
     pub fn reload(self) {
-        spawn_local(async move {
-            match api::get::<SessionInfo>("/api/session").await {
-                Ok(info) => {
-                    api::set_csrf_token(&info.csrf_token);
-                    self.info.set(Some(info));
-                    self.error.set(None);
-                }
-                Err(e) => self.error.set(Some(e.message)),
+        spawn_local(self.refresh());
+    }
+
+    /// The same, to await before navigating (else the old, anonymous session would send the
+    /// next page straight back to the login page).
+    pub async fn refresh(self) {
+        match api::get::<SessionInfo>("/api/session").await {
+            Ok(info) => {
+                api::set_csrf_token(&info.csrf_token);
+                self.info.set(Some(info));
+                self.error.set(None);
             }
-        });
+            Err(e) => self.error.set(Some(e.message)),
+        }
     }
 }
 
@@ -131,7 +135,7 @@ fn Header(page: Memo<Page>) -> impl IntoView {
                 &serde_json::json!({}),
             )
             .await;
-            session.reload();
+            session.refresh().await;
             route::navigate("/login");
         });
     };

@@ -3,9 +3,12 @@
 use causeway_core::Category;
 use serde::Serialize;
 
-/// The Okabe–Ito palette minus its vermillion and bluish green, which would read as the
-/// ground-truth red and prediction green of the paper's Fig. 3.
-pub const TRACK_COLOURS: [&str; 5] = ["#E69F00", "#56B4E9", "#F0E442", "#0072B2", "#CC79A7"];
+/// The Okabe–Ito palette (plus a grey for an eighth track). Its vermillion and bluish green
+/// come last: they are nearest the ground-truth red and prediction green of the paper's
+/// Fig. 3, which are told apart by outline style and tag as well, never by colour alone.
+pub const TRACK_COLOURS: [&str; 8] = [
+    "#E69F00", "#56B4E9", "#F0E442", "#0072B2", "#CC79A7", "#999999", "#009E73", "#D55E00",
+];
 /// Ground-truth risk object (solid outline, "GT" tag).
 pub const GT_RED: &str = "#D62728";
 /// The model's risk object (dashed outline, "pred" tag).

@@ -32,7 +32,7 @@ pub fn LoginPage() -> impl IntoView {
                         })
                         .unwrap_or("/")
                         .to_owned();
-                    session.reload();
+                    session.refresh().await;
                     route::navigate(&next);
                 }
                 Err(e) => error.set(Some(e.message)),

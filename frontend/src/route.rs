@@ -193,7 +193,9 @@ thread_local! {
 }
 
 pub fn location() -> Location {
-    LOCATION.with(|l| l.get()).expect("provide_location runs before any page")
+    LOCATION
+        .with(|l| l.get())
+        .expect("provide_location runs before any page")
 }
 
 /// Goes to `url` (a path with an optional query), adding a history entry.

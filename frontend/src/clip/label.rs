@@ -135,7 +135,10 @@ impl LabelCtl {
             loop {
                 self.dirty.set_value(false);
                 // After an await the view may be gone: read with try_, stop when it is.
-                let (Some(s), Some(version)) = (self.state.try_get_untracked(), self.version.try_get_untracked()) else {
+                let (Some(s), Some(version)) = (
+                    self.state.try_get_untracked(),
+                    self.version.try_get_untracked(),
+                ) else {
                     break;
                 };
                 let body = LabelUpdate {
@@ -170,7 +173,11 @@ impl LabelCtl {
         self.version.set(saved.version);
         self.saved.set(Some(saved.label));
         self.status.set(LabelStatus::Saved);
-        if self.history.try_with_untracked(|h| h.is_some()).unwrap_or(false) {
+        if self
+            .history
+            .try_with_untracked(|h| h.is_some())
+            .unwrap_or(false)
+        {
             self.load_history();
         }
     }

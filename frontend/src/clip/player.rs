@@ -184,13 +184,13 @@ fn Controls(s: ClipState, n: u32) -> impl IntoView {
     };
     view! {
         <div class="controls">
-            <button title="first frame (Home)" on:click=move |_| step(-(n as i64))>"⏮"</button>
+            <button title="first frame (Home)" on:click=move |_| step(-(n as i64))>"«"</button>
             <button title="previous frame (←)" on:click=move |_| step(-1)>"◀"</button>
             <button class="play" title="play / pause (Space)" data-testid="play" on:click=move |_| s.playing.update(|p| *p = !*p)>
                 {move || if s.playing.get() { "❚❚ pause" } else { "▶ play" }}
             </button>
             <button title="next frame (→)" on:click=move |_| step(1)>"▶"</button>
-            <button title="last frame (End)" on:click=move |_| step(n as i64)>"⏭"</button>
+            <button title="last frame (End)" on:click=move |_| step(n as i64)>"»"</button>
             <div class="scrub">
                 {band.map(|b| view! {
                     <div class="band" title="labelled window" style:left=format!("{:.2}%", pct(b.start)) style:width=format!("{:.2}%", pct(b.end) - pct(b.start))></div>

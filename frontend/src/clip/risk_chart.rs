@@ -12,7 +12,7 @@ use crate::format::percent;
 
 const W: f64 = 330.0;
 const H: f64 = 230.0;
-const LEFT: f64 = 34.0;
+const LEFT: f64 = 44.0;
 const TOP: f64 = 14.0;
 const BOTTOM: f64 = 36.0;
 
@@ -142,7 +142,7 @@ pub fn RiskChart(s: ClipState) -> impl IntoView {
                 }).collect_view()}
                 <line x1=LEFT y1=y(0.0) x2=LEFT y2=y(1.0) stroke="#444" />
                 <line x1=LEFT y1=y(0.0) x2=W - 4.0 y2=y(0.0) stroke="#444" />
-                <text x="9" y=y(0.5) class="axis" text-anchor="middle" transform=format!("rotate(-90 9 {})", y(0.5))>"P(go | object removed)"</text>
+                <text x="8" y=y(0.5) class="axis" text-anchor="middle" transform=format!("rotate(-90 8 {})", y(0.5))>"P(go | object removed)"</text>
                 {bars_view}
                 <line x1=LEFT y1=y(threshold) x2=W - 4.0 y2=y(threshold) stroke="#555" stroke-width="1" stroke-dasharray="4 3" />
                 <text x=W - 6.0 y=y(threshold) - 3.0 class="tick" text-anchor="end">{format!("threshold {threshold}")}</text>

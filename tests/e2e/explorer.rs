@@ -1,0 +1,518 @@
+//! The explorer end to end: real headless Chromium against a real `causeway serve` with a
+//! fresh database (see the harness, `causeway_e2e`). Each test saves a screenshot of every
+//! screen it visits under `target/e2e-screenshots/`.
+
+use std::time::Instant;
+
+use anyhow::{Context, Result, ensure};
+use causeway_core::api::{ClipDetail, ClipList, InterventionResponse, SessionInfo};
+use causeway_e2e::{Browser, REVIEWER, REVIEWER2, Server, VIEWER, eventually, serial};
+use fantoccini::Locator;
+use serde_json::json;
+
+/// The first clip with at least two objects in its judged window, by the API.
+async fn a_clip_with_objects(b: &Browser) -> Result<ClipDetail> {
+    let list: ClipList = b.get_json("/api/clips?limit=100").await?;
+    for item in &list.items {
+        let d: ClipDetail = b.get_json(&format!("/api/clips/{}", item.id)).await?;
+        if judged_window(&d).is_some_and(|w| w.scores.len() >= 2) {
+            return Ok(d);
+        }
+    }
+    anyhow::bail!("no clip of the test data set has two objects in its judged window")
+}
+
+fn judged_window(d: &ClipDetail) -> Option<causeway_core::api::WindowScores> {
+    let frame = judged_frame(d);
+    let ws = &d.results.as_ref()?.windows;
+    ws.iter()
+        .filter(|w| w.window.end_frame <= frame)
+        .max_by_key(|w| w.window.end_frame)
+        .or_else(|| ws.iter().min_by_key(|w| w.window.end_frame))
+        .cloned()
+}
+
+fn judged_frame(d: &ClipDetail) -> u32 {
+    let last = d.frames.len().saturating_sub(1) as u32;
+    match d.labelled_window {
+        Some(w) => (w.start..=w.end.min(last))
+            .rev()
+            .find(|&f| {
+                d.frames
+                    .get(f as usize)
+                    .is_some_and(|fr| fr.behaviour == causeway_core::Behaviour::Stop)
+            })
+            .unwrap_or(w.end.min(last)),
+        None => last,
+    }
+}
+
+async fn attr_f32(e: &fantoccini::elements::Element, name: &str) -> Result<f32> {
+    let v = e
+        .attr(name)
+        .await?
+        .with_context(|| format!("no {name} attribute"))?;
+    Ok(v.parse()?)
+}
+
+async fn bars(b: &Browser) -> Result<Vec<(u32, Option<f32>)>> {
+    let mut out = Vec::new();
+    for e in b
+        .client
+        .find_all(Locator::Css("[data-testid=risk-bar]"))
+        .await?
+    {
+        let track: u32 = e
+            .attr("data-track")
+            .await?
+            .context("bar without data-track")?
+            .parse()?;
+        let p = match e.attr("data-p-go").await? {
+            Some(v) => Some(v.parse::<f32>()?),
+            None => None,
+        };
+        out.push((track, p));
+    }
+    Ok(out)
+}
+
+async fn post_intervention(
+    b: &Browser,
+    clip: i64,
+    window_end: u32,
+    removed: &[u32],
+) -> Result<InterventionResponse> {
+    let session: SessionInfo = b.get_json("/api/session").await?;
+    let (status, body) = b
+        .fetch(
+            &format!("/api/clips/{clip}/interventions"),
+            json!({"method": "POST", "headers": {"Content-Type": "application/json", "X-CSRF-Token": session.csrf_token},
+                   "body": json!({"window_end": window_end, "removed": removed}).to_string()}),
+        )
+        .await?;
+    ensure!(status == 200, "intervention answered {status}: {body}");
+    Ok(serde_json::from_value(body)?)
+}
+
+#[tokio::test]
+async fn a_reviewer_logs_in_and_sees_the_evaluation_overview() -> Result<()> {
+    let _one = serial();
+    let server = Server::start()?;
+    let b = Browser::start().await?;
+    b.client.goto(&format!("{}/", server.url)).await?;
+    b.wait_for("input[name=username]").await?;
+    ensure!(
+        b.client.current_url().await?.path() == "/login",
+        "an anonymous visitor is sent to the login page"
+    );
+    b.screenshot("01-login").await?;
+    b.log_in(&server, REVIEWER).await?;
+    b.wait_for("[data-testid=metrics-table]").await?;
+    b.wait_for("[data-testid=metrics-chart]").await?;
+    let progress = b
+        .wait_for("[data-testid=review-progress]")
+        .await?
+        .text()
+        .await?;
+    ensure!(
+        progress.contains("0 of"),
+        "review progress reads {progress:?}"
+    );
+    b.screenshot("02-overview").await?;
+    b.close().await
+}
+
+#[tokio::test]
+async fn filtering_to_wrong_predictions_puts_the_filter_in_the_url() -> Result<()> {
+    let _one = serial();
+    let server = Server::start()?;
+    let b = Browser::start().await?;
+    b.log_in(&server, REVIEWER).await?;
+    b.client.goto(&format!("{}/clips", server.url)).await?;
+    b.wait_for("[data-testid=clip-card]").await?;
+    b.screenshot("03-clips").await?;
+    let all: ClipList = b.get_json("/api/clips").await?;
+    let wrong: ClipList = b.get_json("/api/clips?verdict=wrong").await?;
+    ensure!(
+        wrong.total > 0,
+        "the test data set has no wrong prediction to filter to (facets: {:?})",
+        all.facets.verdict
+    );
+    b.wait_for("[data-testid=filter-verdict-wrong]")
+        .await?
+        .click()
+        .await?;
+    eventually!("the URL carries verdict=wrong", {
+        Ok(b.client
+            .current_url()
+            .await?
+            .query()
+            .unwrap_or_default()
+            .contains("verdict=wrong"))
+    })?;
+    eventually!("only the wrong predictions are listed", {
+        let cards = b
+            .client
+            .find_all(Locator::Css("[data-testid=clip-card]"))
+            .await?;
+        let mut verdicts = Vec::new();
+        for c in &cards {
+            verdicts.push(c.attr("data-verdict").await?.unwrap_or_default());
+        }
+        Ok(cards.len() as u64 == wrong.total.min(48) && verdicts.iter().all(|v| v == "wrong"))
+    })?;
+    b.screenshot("04-clips-wrong").await?;
+    // The filtered URL is a bookmark: loading it afresh shows the same list.
+    let url = b.client.current_url().await?;
+    b.client.goto(url.as_str()).await?;
+    b.wait_for("[data-testid=filter-verdict-wrong].on").await?;
+    // And the first card opens its clip.
+    b.wait_for("[data-testid=clip-card]").await?.click().await?;
+    b.wait_for("[data-testid=risk-chart]").await?;
+    ensure!(
+        b.client.current_url().await?.path().starts_with("/clips/"),
+        "a card opens /clips/{{id}}"
+    );
+    b.close().await
+}
+
+#[tokio::test]
+async fn the_risk_chart_has_one_bar_per_object_and_its_line_at_the_factual_p_go() -> Result<()> {
+    let _one = serial();
+    let server = Server::start()?;
+    let b = Browser::start().await?;
+    b.log_in(&server, REVIEWER).await?;
+    let d = a_clip_with_objects(&b).await?;
+    let w = judged_window(&d).context("judged window")?;
+    let started = Instant::now();
+    b.client
+        .goto(&format!("{}/clips/{}", server.url, d.id))
+        .await?;
+    b.wait_for("[data-testid=risk-bar]").await?;
+    let interactive = started.elapsed();
+    let nav_ms = b.client.execute("return performance.now()", vec![]).await?;
+    eprintln!(
+        "e2e: clip view interactive {:.0} ms after navigation (page clock: {nav_ms} ms)",
+        interactive.as_secs_f64() * 1000.0
+    );
+    let shown = bars(&b).await?;
+    ensure!(
+        shown.len() == w.scores.len(),
+        "{} bars for {} objects in the window",
+        shown.len(),
+        w.scores.len()
+    );
+    for sc in &w.scores {
+        let p = shown
+            .iter()
+            .find(|(t, _)| *t == sc.track.0)
+            .and_then(|(_, p)| *p)
+            .with_context(|| format!("no bar for track {}", sc.track))?;
+        ensure!(
+            (p - sc.p_go_removed).abs() < 1e-4,
+            "bar {} shows {p}, the API says {}",
+            sc.track,
+            sc.p_go_removed
+        );
+    }
+    let line = attr_f32(&b.wait_for("[data-testid=go-line]").await?, "data-p-go").await?;
+    ensure!(
+        (line - w.factual_p_go).abs() < 1e-4,
+        "the go line sits at {line}, the API's factual P(go) is {}",
+        w.factual_p_go
+    );
+    let text = b.wait_for("svg.risk-chart").await?.text().await?;
+    ensure!(
+        text.contains("Go (no intervention)"),
+        "the line is labelled: {text:?}"
+    );
+    let boxes = b
+        .client
+        .find_all(Locator::Css("[data-testid=frame-box]"))
+        .await?;
+    ensure!(!boxes.is_empty(), "boxes are drawn over the frame");
+    b.wait_for("[data-testid=timeline]").await?;
+    let frame_no = b.wait_for("[data-testid=frame-no]").await?.text().await?;
+    ensure!(
+        frame_no == format!("frame {} / {}", judged_frame(&d) + 1, d.frames.len()),
+        "the player opens at the judged frame: {frame_no:?}"
+    );
+    // → steps one frame and the URL follows.
+    b.press("ArrowRight", "ArrowRight", false).await?;
+    eventually!("→ moves to the next frame", {
+        Ok(b.client
+            .current_url()
+            .await?
+            .query()
+            .unwrap_or_default()
+            .contains(&format!(
+                "frame={}",
+                (judged_frame(&d) + 1).min(d.frames.len() as u32 - 1)
+            )))
+    })?;
+    b.press("ArrowLeft", "ArrowLeft", false).await?;
+    b.screenshot("05-clip").await?;
+    b.press("?", "Slash", true).await?;
+    b.wait_for("[data-testid=help]").await?;
+    b.screenshot("06-keys").await?;
+    b.close().await
+}
+
+#[tokio::test]
+async fn a_what_if_toggle_changes_the_bars_to_the_servers_numbers() -> Result<()> {
+    let _one = serial();
+    let server = Server::start()?;
+    let b = Browser::start().await?;
+    b.log_in(&server, REVIEWER).await?;
+    let d = a_clip_with_objects(&b).await?;
+    let w = judged_window(&d).context("judged window")?;
+    b.client
+        .goto(&format!("{}/clips/{}", server.url, d.id))
+        .await?;
+    let removed = w.scores[0].track.0;
+    b.wait_for(&format!(
+        "[data-testid=whatif-toggle][data-track='{removed}']"
+    ))
+    .await?
+    .click()
+    .await?;
+    b.wait_for("[data-testid=whatif-result]").await?;
+    let end = w.window.end_frame;
+    let base = post_intervention(&b, d.id.0, end, &[removed]).await?;
+    let mut want = Vec::new();
+    for sc in w.scores.iter().filter(|s| s.track.0 != removed) {
+        let mut set = vec![removed, sc.track.0];
+        set.sort();
+        want.push((
+            sc.track.0,
+            post_intervention(&b, d.id.0, end, &set).await?.p_go,
+        ));
+    }
+    eventually!("the chart shows the recomputed numbers", {
+        let line = attr_f32(&b.wait_for("[data-testid=go-line]").await?, "data-p-go").await?;
+        let shown = bars(&b).await?;
+        let bars_ok = want.iter().all(|(t, p)| {
+            shown
+                .iter()
+                .any(|(st, sp)| st == t && sp.is_some_and(|sp| (sp - p).abs() < 1e-4))
+        });
+        let off = shown.iter().any(|(t, p)| *t == removed && p.is_none());
+        Ok((line - base.p_go).abs() < 1e-4 && bars_ok && off && shown.len() == w.scores.len())
+    })?;
+    let result = b
+        .wait_for("[data-testid=whatif-result]")
+        .await?
+        .text()
+        .await?;
+    ensure!(
+        result.contains(&format!("Removed {removed}")) && result.contains(base.operator.as_str()),
+        "the result names the set and operator: {result:?}"
+    );
+    b.wait_for("[data-testid=whatif-history] li").await?;
+    b.screenshot("07-whatif").await?;
+    b.close().await
+}
+
+#[tokio::test]
+async fn a_risk_object_set_by_clicking_a_box_survives_a_reload() -> Result<()> {
+    let _one = serial();
+    let server = Server::start()?;
+    let b = Browser::start().await?;
+    b.log_in(&server, REVIEWER).await?;
+    let d = a_clip_with_objects(&b).await?;
+    let w = judged_window(&d).context("judged window")?;
+    let url = format!("{}/clips/{}?frame={}", server.url, d.id, w.window.end_frame);
+    b.client.goto(&url).await?;
+    // Pick an object that is not already the data set's risk object, so the change shows.
+    let track = w
+        .scores
+        .iter()
+        .map(|s| s.track)
+        .find(|t| !d.ground_truth.risk_objects.contains(t))
+        .unwrap_or(w.scores[0].track);
+    b.wait_for(&format!("[data-testid=frame-box][data-track='{track}']"))
+        .await?;
+    b.client
+        .execute(
+            "document.querySelector(`[data-testid=frame-box][data-track='${arguments[0]}'] rect`).dispatchEvent(new MouseEvent('click', {bubbles: true}))",
+            vec![json!(track.0)],
+        )
+        .await?;
+    eventually!("the label is saved as version 1", {
+        Ok(b.wait_for("[data-testid=label-status]")
+            .await?
+            .attr("data-version")
+            .await?
+            .as_deref()
+            == Some("1"))
+    })?;
+    b.client.refresh().await?;
+    let box_ = b
+        .wait_for(&format!("[data-testid=frame-box][data-track='{track}']"))
+        .await?;
+    ensure!(
+        box_.attr("data-gt").await?.as_deref() == Some("true"),
+        "after reload, box {track} is the GT risk object"
+    );
+    let status = b
+        .wait_for("[data-testid=label-status]")
+        .await?
+        .text()
+        .await?;
+    ensure!(
+        status.contains("version 1") && status.contains(REVIEWER),
+        "status after reload: {status:?}"
+    );
+    b.wait_for("[data-testid=history-toggle]")
+        .await?
+        .click()
+        .await?;
+    b.wait_for("[data-testid=history] li").await?;
+    b.screenshot("08-labelled").await?;
+    b.close().await
+}
+
+#[tokio::test]
+async fn a_stale_edit_from_a_second_browser_session_shows_the_conflict() -> Result<()> {
+    let _one = serial();
+    let server = Server::start()?;
+    let first = Browser::start().await?;
+    let second = Browser::start().await?;
+    first.log_in(&server, REVIEWER).await?;
+    second.log_in(&server, REVIEWER2).await?;
+    let d = a_clip_with_objects(&first).await?;
+    let w = judged_window(&d).context("judged window")?;
+    let url = format!("{}/clips/{}?frame={}", server.url, d.id, w.window.end_frame);
+    first.client.goto(&url).await?;
+    second.client.goto(&url).await?;
+    let (a, b2) = (w.scores[0].track.0, w.scores[1].track.0);
+    first
+        .wait_for(&format!("[data-testid=risk-chip][data-track='{a}']"))
+        .await?
+        .click()
+        .await?;
+    eventually!("the first session saved", {
+        Ok(first
+            .wait_for("[data-testid=label-status]")
+            .await?
+            .attr("data-version")
+            .await?
+            .as_deref()
+            == Some("1"))
+    })?;
+    // The second session still holds version 0: its edit is stale.
+    second
+        .wait_for(&format!("[data-testid=risk-chip][data-track='{b2}']"))
+        .await?
+        .click()
+        .await?;
+    let conflict = second
+        .wait_for("[data-testid=label-conflict]")
+        .await?
+        .text()
+        .await?;
+    ensure!(
+        conflict.contains(REVIEWER) && conflict.contains("version 1"),
+        "the conflict names the other change: {conflict:?}"
+    );
+    second.screenshot("09-conflict").await?;
+    // Overwriting knowingly saves version 2.
+    second
+        .wait_for("[data-testid=keep-mine]")
+        .await?
+        .click()
+        .await?;
+    eventually!("the overwrite is saved as version 2", {
+        Ok(second
+            .wait_for("[data-testid=label-status]")
+            .await?
+            .attr("data-version")
+            .await?
+            .as_deref()
+            == Some("2"))
+    })?;
+    first.close().await?;
+    second.close().await
+}
+
+#[tokio::test]
+async fn presenter_mode_shows_a_plain_words_caption() -> Result<()> {
+    let _one = serial();
+    let server = Server::start()?;
+    let b = Browser::start().await?;
+    b.log_in(&server, VIEWER).await?;
+    let d = a_clip_with_objects(&b).await?;
+    b.client
+        .goto(&format!("{}/present/{}", server.url, d.id))
+        .await?;
+    let caption = b.wait_for("[data-testid=caption]").await?.text().await?;
+    ensure!(
+        caption.contains("confidence that the driver would go"),
+        "caption: {caption:?}"
+    );
+    b.screenshot("10-present").await?;
+    b.wait_for("[data-testid=present-next]")
+        .await?
+        .click()
+        .await?;
+    eventually!("the next step names an object", {
+        Ok(b.wait_for("[data-testid=caption]")
+            .await?
+            .text()
+            .await?
+            .starts_with("Without "))
+    })?;
+    b.screenshot("11-present-step").await?;
+    ensure!(
+        b.client
+            .find_all(Locator::Css(
+                "[data-testid=label-editor], [data-testid=whatif-toggle]"
+            ))
+            .await?
+            .is_empty(),
+        "presenter mode is read-only"
+    );
+    b.close().await
+}
+
+#[tokio::test]
+async fn a_viewer_sees_no_edit_controls_and_a_forced_edit_is_refused() -> Result<()> {
+    let _one = serial();
+    let server = Server::start()?;
+    let b = Browser::start().await?;
+    b.log_in(&server, VIEWER).await?;
+    let d = a_clip_with_objects(&b).await?;
+    b.client
+        .goto(&format!("{}/clips/{}", server.url, d.id))
+        .await?;
+    b.wait_for("[data-testid=read-only]").await?;
+    for css in [
+        "[data-testid=label-editor]",
+        "[data-testid=whatif-toggle]",
+        "[data-testid=undo]",
+        "[data-testid=comment]",
+    ] {
+        ensure!(
+            b.client.find_all(Locator::Css(css)).await?.is_empty(),
+            "a viewer sees {css}"
+        );
+    }
+    b.screenshot("12-viewer").await?;
+    let session: SessionInfo = b.get_json("/api/session").await?;
+    let (status, body) = b
+        .fetch(
+            &format!("/api/clips/{}/label", d.id),
+            json!({"method": "PUT", "headers": {"Content-Type": "application/json", "X-CSRF-Token": session.csrf_token},
+                   "body": json!({"risk_objects": [], "cause": "none", "version": 0}).to_string()}),
+        )
+        .await?;
+    ensure!(
+        status == 403,
+        "a viewer's forced label edit answered {status}: {body}"
+    );
+    ensure!(
+        body["error"]["code"] == "forbidden",
+        "the refusal says why: {body}"
+    );
+    b.close().await
+}

@@ -1,0 +1,501 @@
+//! # causeway-e2e
+//!
+//! The harness of the explorer's end-to-end tests: a real `causeway serve` child on a random
+//! loopback port with a fresh database, and real headless Chromium driven over WebDriver.
+//!
+//! Why it is shaped so: the tests must prove the whole path (wasm build, static serving, the
+//! JSON API, cookies, CSRF) in the browser users run, so nothing is mocked. Everything that can
+//! be missing fails loudly with the command that fixes it — a missing frontend build, binary,
+//! ONNX Runtime or chromedriver is an error, never a skipped test. The data set is simulated,
+//! imported and scored once per test process ([`template_db`]); each server gets its own copy
+//! of that database, so tests cannot see each other's labels. Browser tests run one at a time
+//! ([`serial`]): the machines are small and timings matter.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow, bail, ensure};
+use fantoccini::{Client, ClientBuilder, Locator};
+
+/// Evaluates `$check` (an expression of type `anyhow::Result<bool>`, `?` allowed) every
+/// 100 ms until it is `Ok(true)`, for up to 15 s; gives `anyhow::Result<()>`. A macro, not a
+/// function, so the check can borrow the test's locals across its awaits.
+#[macro_export]
+macro_rules! eventually {
+    ($what:expr, $check:expr) => {{
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(15);
+        loop {
+            let result: anyhow::Result<bool> = async { $check }.await;
+            match result {
+                Ok(true) => break Ok::<(), anyhow::Error>(()),
+                _ if std::time::Instant::now() > deadline => {
+                    break Err(anyhow::anyhow!(
+                        "timed out waiting until {}: last check {:?}",
+                        $what,
+                        result
+                    ));
+                }
+                _ => tokio::time::sleep(std::time::Duration::from_millis(100)).await,
+            }
+        }
+    }};
+}
+
+/// Accounts every test server has (password: name + "-password").
+pub const REVIEWER: &str = "rita";
+pub const REVIEWER2: &str = "rob";
+pub const VIEWER: &str = "vera";
+
+pub fn password(user: &str) -> String {
+    format!("{user}-password")
+}
+
+/// The workspace root (this crate lives in `tests/`).
+pub fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default()
+}
+
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace().join("target"))
+}
+
+/// Where screenshots go: `target/e2e-screenshots/` (never committed).
+pub fn screenshot_dir() -> PathBuf {
+    let dir = target_dir().join("e2e-screenshots");
+    let _ = std::fs::create_dir_all(&dir);
+    dir
+}
+
+/// One browser test at a time.
+pub fn serial() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn newest_mtime(dir: &Path) -> std::time::SystemTime {
+    let mut newest = std::time::UNIX_EPOCH;
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            let p = entry.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if let Ok(m) = entry.metadata().and_then(|m| m.modified()) {
+                newest = newest.max(m);
+            }
+        }
+    }
+    newest
+}
+
+/// The `causeway` binary: `$CAUSEWAY_BIN`, else `target/debug/causeway`, (re)built with cargo
+/// when it is missing or older than the server's or core's sources.
+pub fn causeway_bin() -> Result<PathBuf> {
+    if let Some(bin) = std::env::var_os("CAUSEWAY_BIN") {
+        let bin = PathBuf::from(bin);
+        ensure!(
+            bin.is_file(),
+            "CAUSEWAY_BIN={} is not a file",
+            bin.display()
+        );
+        return Ok(bin);
+    }
+    static BUILT: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+    BUILT
+        .get_or_init(|| {
+            let bin = target_dir().join("debug/causeway");
+            let sources = newest_mtime(&workspace().join("server/src"))
+                .max(newest_mtime(&workspace().join("core/src")));
+            let fresh = bin
+                .metadata()
+                .and_then(|m| m.modified())
+                .is_ok_and(|m| m >= sources);
+            if !fresh {
+                let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+                eprintln!("e2e: building the causeway binary ({cargo} build -p causeway)");
+                let status = Command::new(cargo)
+                    .args(["build", "--locked", "-p", "causeway", "--bin", "causeway"])
+                    .current_dir(workspace())
+                    .status()
+                    .map_err(|e| format!("cannot run cargo: {e}"))?;
+                if !status.success() {
+                    return Err(format!("`cargo build -p causeway` failed ({status})"));
+                }
+            }
+            if bin.is_file() {
+                Ok(bin)
+            } else {
+                Err(format!("{} is missing after the build", bin.display()))
+            }
+        })
+        .clone()
+        .map_err(|e| anyhow!(e))
+}
+
+/// The built frontend; fails with the command that builds it.
+pub fn frontend_dist() -> Result<PathBuf> {
+    let dist = workspace().join("frontend/dist");
+    ensure!(
+        dist.join("index.html").is_file() && dist.join("frontend_bg.wasm").is_file(),
+        "the explorer is not built ({} has no index.html / frontend_bg.wasm): run scripts/build-frontend",
+        dist.display()
+    );
+    let sources = newest_mtime(&workspace().join("frontend/src"));
+    let built = dist
+        .join("frontend_bg.wasm")
+        .metadata()
+        .and_then(|m| m.modified())?;
+    ensure!(
+        built >= sources,
+        "frontend/dist is older than frontend/src: run scripts/build-frontend"
+    );
+    Ok(dist)
+}
+
+fn run(bin: &Path, args: &[&str], stdin: Option<&str>) -> Result<String> {
+    let mut child = Command::new(bin)
+        .args(args)
+        .stdin(if stdin.is_some() {
+            Stdio::piped()
+        } else {
+            Stdio::null()
+        })
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .with_context(|| format!("cannot start {}", bin.display()))?;
+    if let (Some(text), Some(mut pipe)) = (stdin, child.stdin.take()) {
+        pipe.write_all(text.as_bytes())?;
+    }
+    let out = child.wait_with_output()?;
+    ensure!(
+        out.status.success(),
+        "`causeway {}` failed ({}):\n{}",
+        args.join(" "),
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+/// A simulated, imported and scored database with three accounts, made once per process.
+pub fn template_db() -> Result<PathBuf> {
+    static DB: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+    DB.get_or_init(|| make_template().map_err(|e| format!("{e:#}")))
+        .clone()
+        .map_err(|e| anyhow!(e))
+}
+
+fn make_template() -> Result<PathBuf> {
+    let bin = causeway_bin()?;
+    ensure!(
+        std::env::var_os("ORT_DYLIB_PATH").is_some_and(|p| Path::new(&p).is_file()),
+        "ORT_DYLIB_PATH must name ONNX Runtime's shared library: run scripts/setup runtime and export ORT_DYLIB_PATH (scripts/test does both)"
+    );
+    let dir = tempfile::Builder::new()
+        .prefix("causeway-e2e-")
+        .tempdir()?
+        .keep();
+    let data = dir.join("data");
+    let db = dir.join("template.db");
+    let started = Instant::now();
+    let clips = std::env::var("CAUSEWAY_E2E_CLIPS").unwrap_or_else(|_| "10".into());
+    run(
+        &bin,
+        &[
+            "simulate",
+            "--out",
+            &data.to_string_lossy(),
+            "--clips",
+            &clips,
+            "--seed",
+            "7",
+        ],
+        None,
+    )?;
+    run(
+        &bin,
+        &[
+            "import",
+            &data.to_string_lossy(),
+            "--db",
+            &db.to_string_lossy(),
+        ],
+        None,
+    )?;
+    run(&bin, &["infer", "--db", &db.to_string_lossy()], None)?;
+    for (user, role) in [
+        (REVIEWER, "reviewer"),
+        (REVIEWER2, "reviewer"),
+        (VIEWER, "viewer"),
+    ] {
+        run(
+            &bin,
+            &[
+                "user",
+                "add",
+                user,
+                "--role",
+                role,
+                "--db",
+                &db.to_string_lossy(),
+            ],
+            Some(&format!("{}\n", password(user))),
+        )?;
+    }
+    eprintln!(
+        "e2e: data set of {clips} clips simulated, imported and scored in {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+    Ok(db)
+}
+
+/// A running `causeway serve` on a random loopback port, killed on drop.
+#[derive(Debug)]
+pub struct Server {
+    child: Child,
+    pub url: String,
+    _dir: tempfile::TempDir,
+}
+
+impl Server {
+    pub fn start() -> Result<Server> {
+        let bin = causeway_bin()?;
+        let dist = frontend_dist()?;
+        let template = template_db()?;
+        let dir = tempfile::tempdir()?;
+        let db = dir.path().join("causeway.db");
+        std::fs::copy(&template, &db)?;
+        let mut child = Command::new(&bin)
+            .args([
+                "serve",
+                "--db",
+                &db.to_string_lossy(),
+                "--bind",
+                "127.0.0.1:0",
+                "--static",
+                &dist.to_string_lossy(),
+            ])
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .context("cannot start causeway serve")?;
+        let stdout = child.stdout.take().context("no stdout")?;
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+                if let Some(rest) = line.strip_prefix("causeway: explorer at ") {
+                    let url = rest
+                        .split_whitespace()
+                        .next()
+                        .unwrap_or_default()
+                        .trim_end_matches('/')
+                        .to_owned();
+                    let _ = tx.send(url);
+                }
+            }
+        });
+        let url = match rx.recv_timeout(Duration::from_secs(60)) {
+            Ok(url) => url,
+            Err(_) => {
+                let _ = child.kill();
+                bail!("causeway serve did not print its address within 60 s");
+            }
+        };
+        Ok(Server {
+            child,
+            url,
+            _dir: dir,
+        })
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn free_port() -> Result<u16> {
+    Ok(TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
+}
+
+/// Headless Chromium under its own chromedriver, both gone on [`Browser::close`] or drop.
+#[derive(Debug)]
+pub struct Browser {
+    driver: Child,
+    pub client: Client,
+    _profile: tempfile::TempDir,
+}
+
+const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+const CHROMIUM: &str = "/usr/bin/chromium";
+
+impl Browser {
+    pub async fn start() -> Result<Browser> {
+        ensure!(
+            Path::new(CHROMEDRIVER).is_file() && Path::new(CHROMIUM).is_file(),
+            "headless Chromium is missing: apt-get install -y chromium chromium-driver (.ci/run does)"
+        );
+        let port = free_port()?;
+        let mut driver = Command::new(CHROMEDRIVER)
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .context("cannot start chromedriver")?;
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while !driver_ready(port) {
+            if Instant::now() > deadline {
+                let _ = driver.kill();
+                bail!("chromedriver did not answer on port {port} within 20 s");
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        let profile = tempfile::tempdir()?;
+        let mut caps = serde_json::Map::new();
+        caps.insert(
+            "goog:chromeOptions".into(),
+            serde_json::json!({
+                "binary": CHROMIUM,
+                "args": [
+                    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                    "--disable-dev-shm-usage", "--window-size=1280,720", "--hide-scrollbars",
+                    format!("--user-data-dir={}", profile.path().display()),
+                ]
+            }),
+        );
+        let client = ClientBuilder::new(hyper_util::client::legacy::connect::HttpConnector::new())
+            .capabilities(caps)
+            .connect(&format!("http://127.0.0.1:{port}"))
+            .await
+            .context("cannot open a Chromium session")?;
+        // --window-size is the window's: make the *viewport* 1280×720, the layout's target.
+        let chrome = client
+            .execute("return [window.outerWidth - window.innerWidth, window.outerHeight - window.innerHeight]", vec![])
+            .await?;
+        let dw = chrome[0].as_u64().unwrap_or(0) as u32;
+        let dh = chrome[1].as_u64().unwrap_or(0) as u32;
+        client.set_window_size(1280 + dw, 720 + dh).await?;
+        Ok(Browser {
+            driver,
+            client,
+            _profile: profile,
+        })
+    }
+
+    pub async fn close(mut self) -> Result<()> {
+        let _ = self.client.clone().close().await;
+        let _ = self.driver.kill();
+        let _ = self.driver.wait();
+        Ok(())
+    }
+
+    /// Saves a PNG of the page under `target/e2e-screenshots/NAME.png`.
+    pub async fn screenshot(&self, name: &str) -> Result<PathBuf> {
+        let png = self.client.screenshot().await?;
+        let path = screenshot_dir().join(format!("{name}.png"));
+        std::fs::write(&path, png)?;
+        Ok(path)
+    }
+
+    /// Waits (up to 15 s) for an element to exist.
+    pub async fn wait_for(&self, css: &str) -> Result<fantoccini::elements::Element> {
+        self.client
+            .wait()
+            .at_most(Duration::from_secs(15))
+            .for_element(Locator::Css(css))
+            .await
+            .with_context(|| format!("no element {css:?} appeared within 15 s"))
+    }
+
+    /// Logs in through the login page.
+    pub async fn log_in(&self, server: &Server, user: &str) -> Result<()> {
+        self.client.goto(&format!("{}/login", server.url)).await?;
+        self.wait_for("input[name=username]")
+            .await?
+            .send_keys(user)
+            .await?;
+        self.wait_for("input[name=password]")
+            .await?
+            .send_keys(&password(user))
+            .await?;
+        self.wait_for("button[type=submit]").await?.click().await?;
+        let who = self.wait_for("[data-testid=who]").await?;
+        let text = who.text().await?;
+        ensure!(
+            text.contains(user),
+            "after logging in the header says {text:?}"
+        );
+        Ok(())
+    }
+
+    /// A key press as the page sees it (a `keydown` on the body, bubbling to `window`).
+    pub async fn press(&self, key: &str, code: &str, shift: bool) -> Result<()> {
+        self.client
+            .execute(
+                "document.body.dispatchEvent(new KeyboardEvent('keydown', {key: arguments[0], code: arguments[1], shiftKey: arguments[2], bubbles: true, cancelable: true}))",
+                vec![key.into(), code.into(), shift.into()],
+            )
+            .await?;
+        Ok(())
+    }
+
+    /// `fetch(url, init)` from the page (its cookies, its origin): `(status, body as JSON)`.
+    pub async fn fetch(
+        &self,
+        url: &str,
+        init: serde_json::Value,
+    ) -> Result<(u16, serde_json::Value)> {
+        let script = r#"
+            const [url, init, done] = arguments;
+            fetch(url, init).then(async r => done([r.status, await r.text()])).catch(e => done([0, String(e)]));
+        "#;
+        let v = self
+            .client
+            .execute_async(script, vec![url.into(), init])
+            .await?;
+        let status = v[0].as_u64().unwrap_or(0) as u16;
+        let body = v[1].as_str().unwrap_or_default();
+        Ok((
+            status,
+            serde_json::from_str(body).unwrap_or(serde_json::Value::String(body.to_owned())),
+        ))
+    }
+
+    pub async fn get_json<T: serde::de::DeserializeOwned>(&self, url: &str) -> Result<T> {
+        let (status, body) = self.fetch(url, serde_json::json!({})).await?;
+        ensure!(status == 200, "GET {url} answered {status}: {body}");
+        Ok(serde_json::from_value(body)?)
+    }
+}
+
+fn driver_ready(port: u16) -> bool {
+    let Ok(mut s) = TcpStream::connect(("127.0.0.1", port)) else {
+        return false;
+    };
+    let _ = s.set_read_timeout(Some(Duration::from_secs(2)));
+    if s.write_all(
+        format!("GET /status HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n")
+            .as_bytes(),
+    )
+    .is_err()
+    {
+        return false;
+    }
+    let mut buf = String::new();
+    let _ = s.read_to_string(&mut buf);
+    buf.contains("\"ready\"")
+}
