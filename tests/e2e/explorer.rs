@@ -96,7 +96,7 @@ async fn post_intervention(
 
 #[tokio::test]
 async fn a_reviewer_logs_in_and_sees_the_evaluation_overview() -> Result<()> {
-    let _one = serial();
+    let _one = serial().await;
     let server = Server::start()?;
     let b = Browser::start().await?;
     b.client.goto(&format!("{}/", server.url)).await?;
@@ -124,7 +124,7 @@ async fn a_reviewer_logs_in_and_sees_the_evaluation_overview() -> Result<()> {
 
 #[tokio::test]
 async fn filtering_to_wrong_predictions_puts_the_filter_in_the_url() -> Result<()> {
-    let _one = serial();
+    let _one = serial().await;
     let server = Server::start()?;
     let b = Browser::start().await?;
     b.log_in(&server, REVIEWER).await?;
@@ -178,7 +178,7 @@ async fn filtering_to_wrong_predictions_puts_the_filter_in_the_url() -> Result<(
 
 #[tokio::test]
 async fn the_risk_chart_has_one_bar_per_object_and_its_line_at_the_factual_p_go() -> Result<()> {
-    let _one = serial();
+    let _one = serial().await;
     let server = Server::start()?;
     let b = Browser::start().await?;
     b.log_in(&server, REVIEWER).await?;
@@ -260,7 +260,7 @@ async fn the_risk_chart_has_one_bar_per_object_and_its_line_at_the_factual_p_go(
 
 #[tokio::test]
 async fn a_what_if_toggle_changes_the_bars_to_the_servers_numbers() -> Result<()> {
-    let _one = serial();
+    let _one = serial().await;
     let server = Server::start()?;
     let b = Browser::start().await?;
     b.log_in(&server, REVIEWER).await?;
@@ -315,7 +315,7 @@ async fn a_what_if_toggle_changes_the_bars_to_the_servers_numbers() -> Result<()
 
 #[tokio::test]
 async fn a_risk_object_set_by_clicking_a_box_survives_a_reload() -> Result<()> {
-    let _one = serial();
+    let _one = serial().await;
     let server = Server::start()?;
     let b = Browser::start().await?;
     b.log_in(&server, REVIEWER).await?;
@@ -374,7 +374,7 @@ async fn a_risk_object_set_by_clicking_a_box_survives_a_reload() -> Result<()> {
 
 #[tokio::test]
 async fn a_stale_edit_from_a_second_browser_session_shows_the_conflict() -> Result<()> {
-    let _one = serial();
+    let _one = serial().await;
     let server = Server::start()?;
     let first = Browser::start().await?;
     let second = Browser::start().await?;
@@ -437,7 +437,7 @@ async fn a_stale_edit_from_a_second_browser_session_shows_the_conflict() -> Resu
 
 #[tokio::test]
 async fn presenter_mode_shows_a_plain_words_caption() -> Result<()> {
-    let _one = serial();
+    let _one = serial().await;
     let server = Server::start()?;
     let b = Browser::start().await?;
     b.log_in(&server, VIEWER).await?;
@@ -477,7 +477,7 @@ async fn presenter_mode_shows_a_plain_words_caption() -> Result<()> {
 
 #[tokio::test]
 async fn a_viewer_sees_no_edit_controls_and_a_forced_edit_is_refused() -> Result<()> {
-    let _one = serial();
+    let _one = serial().await;
     let server = Server::start()?;
     let b = Browser::start().await?;
     b.log_in(&server, VIEWER).await?;
