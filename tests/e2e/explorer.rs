@@ -12,14 +12,27 @@ use serde_json::json;
 
 /// The first clip with at least two objects in its judged window, by the API.
 async fn a_clip_with_objects(b: &Browser) -> Result<ClipDetail> {
+    a_clip_where(b, |w| w.scores.len() >= 2).await
+}
+
+/// A clip whose judged window has two objects and a model that says stop there: the case a
+/// caption explains by an object.
+async fn a_stop_clip_with_objects(b: &Browser) -> Result<ClipDetail> {
+    a_clip_where(b, |w| w.scores.len() >= 2 && w.factual_p_go <= 0.5).await
+}
+
+async fn a_clip_where(
+    b: &Browser,
+    wanted: impl Fn(&causeway_core::api::WindowScores) -> bool,
+) -> Result<ClipDetail> {
     let list: ClipList = b.get_json("/api/clips?limit=100").await?;
     for item in &list.items {
         let d: ClipDetail = b.get_json(&format!("/api/clips/{}", item.id)).await?;
-        if judged_window(&d).is_some_and(|w| w.scores.len() >= 2) {
+        if judged_window(&d).is_some_and(|w| wanted(&w)) {
             return Ok(d);
         }
     }
-    anyhow::bail!("no clip of the test data set has two objects in its judged window")
+    anyhow::bail!("no clip of the test data set has the judged window this test needs")
 }
 
 fn judged_window(d: &ClipDetail) -> Option<causeway_core::api::WindowScores> {
@@ -441,7 +454,7 @@ async fn presenter_mode_shows_a_plain_words_caption() -> Result<()> {
     let server = Server::start()?;
     let b = Browser::start().await?;
     b.log_in(&server, VIEWER).await?;
-    let d = a_clip_with_objects(&b).await?;
+    let d = a_stop_clip_with_objects(&b).await?;
     b.client
         .goto(&format!("{}/present/{}", server.url, d.id))
         .await?;

@@ -208,7 +208,9 @@ fn make_template() -> Result<PathBuf> {
     let data = dir.join("data");
     let db = dir.join("template.db");
     let started = Instant::now();
-    let clips = std::env::var("CAUSEWAY_E2E_CLIPS").unwrap_or_else(|_| "10".into());
+    // 20 clips of seed 7: the shipped model gets some right, some wrong and abstains on some
+    // (the tests need each kind), and the set is a prefix of the default benchmark.
+    let clips = std::env::var("CAUSEWAY_E2E_CLIPS").unwrap_or_else(|_| "20".into());
     run(
         &bin,
         &[
