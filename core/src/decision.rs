@@ -12,6 +12,7 @@
 //! threshold is a `stop`. Ties in the arg max go to the lowest track id, so results are
 //! reproducible.
 
+use crate::dataset::{Behaviour, FrameRange};
 use crate::ids::TrackId;
 use crate::inference::TrackScore;
 
@@ -89,6 +90,34 @@ pub fn margin(scores: &[TrackScore]) -> Option<f32> {
     }
 }
 
+/// The frame a clip is judged at — its verdict, the presenter's frame, the browser's first
+/// frame: the last `stop` frame of the labelled window (the moment the driver is stopping),
+/// else the labelled window's end, else (no labelled window) the clip's last frame.
+/// `behaviour_at(f)` is frame `f`'s behaviour.
+pub fn judged_frame(
+    labelled: Option<FrameRange>,
+    frame_count: usize,
+    behaviour_at: impl Fn(u32) -> Option<Behaviour>,
+) -> u32 {
+    let last = frame_count.saturating_sub(1) as u32;
+    match labelled {
+        Some(w) => (w.start..=w.end.min(last))
+            .rev()
+            .find(|&f| behaviour_at(f) == Some(Behaviour::Stop))
+            .unwrap_or(w.end.min(last)),
+        None => last,
+    }
+}
+
+/// The window a frame is judged by: the last one ending at or before it, else the first.
+pub fn window_for_frame<T>(windows: &[T], end_frame: impl Fn(&T) -> u32, frame: u32) -> Option<&T> {
+    windows
+        .iter()
+        .filter(|w| end_frame(w) <= frame)
+        .max_by_key(|w| end_frame(w))
+        .or_else(|| windows.iter().min_by_key(|w| end_frame(w)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -157,6 +186,45 @@ mod tests {
         let w = scores(&[(1, 0.2), (2, 0.8)]);
         assert_eq!(attention_risk_object(Some(0.7), &w, 0.5), None);
         assert_eq!(attention_risk_object(Some(0.3), &w, 0.5), Some(TrackId(2)));
+    }
+
+    #[test]
+    fn a_clip_is_judged_at_the_last_stop_frame_of_its_labelled_window() {
+        use Behaviour::{Go, Stop};
+        let b = [Go, Go, Stop, Stop, Go, Go];
+        let at = |f: u32| b.get(f as usize).copied();
+        let w = |start, end| Some(FrameRange { start, end });
+        assert_eq!(
+            judged_frame(w(1, 4), b.len(), at),
+            3,
+            "the driver resumes at 4"
+        );
+        assert_eq!(
+            judged_frame(w(0, 1), b.len(), at),
+            1,
+            "no stop: the window's end"
+        );
+        assert_eq!(
+            judged_frame(w(2, 40), b.len(), at),
+            3,
+            "a window past the clip is clamped"
+        );
+        assert_eq!(
+            judged_frame(None, b.len(), at),
+            5,
+            "no labelled window: the last frame"
+        );
+        assert_eq!(judged_frame(None, 0, at), 0);
+    }
+
+    #[test]
+    fn a_frame_is_judged_by_the_last_window_ending_at_or_before_it() {
+        let ends = [2u32, 3, 4, 5];
+        let pick = |frame| window_for_frame(&ends, |e| *e, frame).copied();
+        assert_eq!(pick(4), Some(4));
+        assert_eq!(pick(9), Some(5));
+        assert_eq!(pick(0), Some(2), "before the first window: the first");
+        assert_eq!(window_for_frame(&[] as &[u32], |e| *e, 3), None);
     }
 
     #[test]

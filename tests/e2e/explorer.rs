@@ -36,28 +36,14 @@ async fn a_clip_where(
 }
 
 fn judged_window(d: &ClipDetail) -> Option<causeway_core::api::WindowScores> {
-    let frame = judged_frame(d);
     let ws = &d.results.as_ref()?.windows;
-    ws.iter()
-        .filter(|w| w.window.end_frame <= frame)
-        .max_by_key(|w| w.window.end_frame)
-        .or_else(|| ws.iter().min_by_key(|w| w.window.end_frame))
-        .cloned()
+    causeway_core::decision::window_for_frame(ws, |w| w.window.end_frame, judged_frame(d)).cloned()
 }
 
 fn judged_frame(d: &ClipDetail) -> u32 {
-    let last = d.frames.len().saturating_sub(1) as u32;
-    match d.labelled_window {
-        Some(w) => (w.start..=w.end.min(last))
-            .rev()
-            .find(|&f| {
-                d.frames
-                    .get(f as usize)
-                    .is_some_and(|fr| fr.behaviour == causeway_core::Behaviour::Stop)
-            })
-            .unwrap_or(w.end.min(last)),
-        None => last,
-    }
+    causeway_core::decision::judged_frame(d.labelled_window, d.frames.len(), |f| {
+        d.frames.get(f as usize).map(|fr| fr.behaviour)
+    })
 }
 
 async fn attr_f32(e: &fantoccini::elements::Element, name: &str) -> Result<f32> {

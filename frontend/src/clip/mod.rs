@@ -14,8 +14,8 @@ mod risk_chart;
 mod timeline;
 mod whatif;
 
+use causeway_core::TrackId;
 use causeway_core::api::{ClipDetail, ClipKey, ClipList, WindowScores};
-use causeway_core::{Behaviour, TrackId};
 use leptos::prelude::*;
 use leptos::task::spawn_local;
 
@@ -98,29 +98,15 @@ impl ClipState {
 /// The window the chart shows at `frame`: the one ending there, else the nearest earlier one,
 /// else the first.
 pub fn window_at(windows: &[WindowScores], frame: u32) -> Option<WindowScores> {
-    windows
-        .iter()
-        .filter(|w| w.window.end_frame <= frame)
-        .max_by_key(|w| w.window.end_frame)
-        .or_else(|| windows.iter().min_by_key(|w| w.window.end_frame))
-        .cloned()
+    causeway_core::decision::window_for_frame(windows, |w| w.window.end_frame, frame).cloned()
 }
 
-/// The frame a clip is judged at (as the server's list does): the last `stop` frame of the
-/// labelled window, else the last frame.
+/// The frame a clip is judged at, by the same rule as the server's list
+/// ([`causeway_core::decision::judged_frame`]).
 pub fn judged_frame(d: &ClipDetail) -> u32 {
-    let last = d.frames.len().saturating_sub(1) as u32;
-    match d.labelled_window {
-        Some(w) => (w.start..=w.end.min(last))
-            .rev()
-            .find(|&f| {
-                d.frames
-                    .get(f as usize)
-                    .is_some_and(|fr| fr.behaviour == Behaviour::Stop)
-            })
-            .unwrap_or(w.end.min(last)),
-        None => last,
-    }
+    causeway_core::decision::judged_frame(d.labelled_window, d.frames.len(), |f| {
+        d.frames.get(f as usize).map(|fr| fr.behaviour)
+    })
 }
 
 /// `?model=&operator=` of the current URL, to carry to another clip or page.

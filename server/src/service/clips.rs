@@ -16,8 +16,8 @@ use causeway_core::api::{
 };
 use causeway_core::metrics::iou;
 use causeway_core::{
-    Behaviour, Cause, Clip, ClipId, Operator, RemovalSet, Scenario, Split, TrackId, TrackScore,
-    WindowRef, WindowResult, decision,
+    Cause, Clip, ClipId, Operator, RemovalSet, Scenario, Split, TrackId, TrackScore, WindowRef,
+    WindowResult, decision,
 };
 
 use super::{Error, ModelChoice, Result, Service, lock};
@@ -118,20 +118,11 @@ fn parse_u64(field: &str, value: &Option<String>, max: u64) -> Result<Option<u64
     }
 }
 
-/// The frame a clip is judged at (see the module doc).
+/// The frame a clip is judged at ([`decision::judged_frame`]).
 pub fn judged_frame(clip: &Clip) -> u32 {
-    let last = clip.frames.len().saturating_sub(1) as u32;
-    match clip.labelled_window {
-        Some(w) => (w.start..=w.end.min(last))
-            .rev()
-            .find(|&f| {
-                clip.frames
-                    .get(f as usize)
-                    .is_some_and(|fr| fr.behaviour == Behaviour::Stop)
-            })
-            .unwrap_or(w.end.min(last)),
-        None => last,
-    }
+    decision::judged_frame(clip.labelled_window, clip.frames.len(), |f| {
+        clip.frames.get(f as usize).map(|fr| fr.behaviour)
+    })
 }
 
 /// The effective ground truth of a clip: the reviewer's label, else the data set's.
@@ -238,14 +229,9 @@ pub fn judge(
     }
 }
 
-/// The window result to judge a clip by: the last window ending at or before its judged frame.
+/// The window result to judge a clip by ([`decision::window_for_frame`]).
 fn judged_result<'r>(clip: &Clip, windows: &'r [WindowResult]) -> Option<&'r WindowResult> {
-    let frame = judged_frame(clip);
-    windows
-        .iter()
-        .filter(|w| w.window.end_frame <= frame)
-        .max_by_key(|w| w.window.end_frame)
-        .or_else(|| windows.iter().min_by_key(|w| w.window.end_frame))
+    decision::window_for_frame(windows, |w| w.window.end_frame, judged_frame(clip))
 }
 
 /// The URL of a clip's frame image.
