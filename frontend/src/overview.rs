@@ -132,7 +132,8 @@ fn DatasetPicker(
 fn method_label(row: &MethodRow) -> String {
     let kind = match row.kind {
         MethodKind::Intervention => "",
-        MethodKind::Attention => " (attention)",
+        // The server already names it "attention (model)".
+        MethodKind::Attention => "",
         MethodKind::Baseline if row.oracle_state => " (baseline, reads exact simulator state)",
         MethodKind::Baseline => " (baseline)",
     };
