@@ -31,16 +31,19 @@ pub struct Bar {
 pub fn chart_numbers(s: ClipState) -> Option<(Vec<Bar>, f32, bool)> {
     let window = s.window.get()?;
     let removed = s.removed.get();
-    if removed.is_empty() {
-        let bars = window
+    // The stored single removals: what the chart shows with nothing removed, and meanwhile.
+    let stored_bars = || {
+        window
             .scores
             .iter()
             .map(|sc| Bar {
                 track: sc.track,
                 p_go: Some(sc.p_go_removed),
             })
-            .collect();
-        return Some((bars, window.factual_p_go, false));
+            .collect()
+    };
+    if removed.is_empty() {
+        return Some((stored_bars(), window.factual_p_go, false));
     }
     match s.whatif.get() {
         WhatIf::Ready(r) if r.removed == removed && r.window_end == window.window.end_frame => {
@@ -56,17 +59,7 @@ pub fn chart_numbers(s: ClipState) -> Option<(Vec<Bar>, f32, bool)> {
                 .collect();
             Some((bars, r.base.p_go, false))
         }
-        _ => {
-            let bars = window
-                .scores
-                .iter()
-                .map(|sc| Bar {
-                    track: sc.track,
-                    p_go: Some(sc.p_go_removed),
-                })
-                .collect();
-            Some((bars, window.factual_p_go, true))
-        }
+        _ => Some((stored_bars(), window.factual_p_go, true)),
     }
 }
 
