@@ -259,6 +259,14 @@ async fn malformed_oversized_and_non_json_bodies_get_a_clear_4xx() {
         .await
         .expect("send");
     assert_error(r, 415, "unsupported_media_type").await;
+    let r = server
+        .request(&s, Method::GET, "/api/no-such-route")
+        .send()
+        .await
+        .expect("send");
+    assert_error(r, 404, "not_found").await;
+    // Last: the server refuses an oversized body without reading it and closes that
+    // connection, so nothing may be sent on it afterwards.
     let huge = format!(
         "{{\"risk_objects\": [1], \"cause\": \"object\", \"version\": 0, \"comment\": \"{}\"}}",
         "x".repeat(200_000)
@@ -271,12 +279,6 @@ async fn malformed_oversized_and_non_json_bodies_get_a_clear_4xx() {
         .await
         .expect("send");
     assert_error(r, 413, "payload_too_large").await;
-    let r = server
-        .request(&s, Method::GET, "/api/no-such-route")
-        .send()
-        .await
-        .expect("send");
-    assert_error(r, 404, "not_found").await;
 }
 
 #[tokio::test]
