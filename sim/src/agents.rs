@@ -1,11 +1,13 @@
 //! Non-ego agents. Most follow a scripted trajectory that depends on nothing but its own
-//! parameters; a few *react to the ego* ([`Reaction`]): a pedestrian waiting at a zebra who
-//! starts to cross once the ego has stopped for them, a car without right of way that brakes
-//! to its give-way line and goes once the ego has passed. No agent reacts to another agent, so
-//! removing one agent changes the rest of the world only through the ego — and the planner
-//! re-simulates the reactive agents with the ego ([`crate::ego::simulate`]), which keeps the
-//! counterfactual "the same world without agent k" exact. Scripted trajectories are sampled
-//! once on the planner's time grid; reactive ones are realised by the planner run.
+//! parameters; a few *react* ([`Reaction`]): a pedestrian waiting at a zebra who starts to
+//! cross once the ego has stopped for them, a car without right of way that brakes to its
+//! give-way line and goes once the ego has passed, and a lead car that stops for a walker
+//! crossing in front of it (the chain scenario: the ego stops behind the lead, the walker is
+//! the cause). Removing one agent therefore changes the rest of the world only through the
+//! ego or through an agent that reacts to it — and the planner re-simulates every reactive
+//! agent with the ego ([`crate::ego::simulate`]), which keeps the counterfactual "the same
+//! world without agent k" exact. Scripted trajectories are sampled once on the planner's time
+//! grid; reactive ones are realised by the planner run.
 
 use causeway_core::{Category, TrackId};
 
@@ -37,8 +39,8 @@ impl Kind {
     }
 }
 
-/// How an agent responds to the ego. Every reaction reads only the ego's current state
-/// (what another road user can see of it), never another agent.
+/// How an agent responds to what it sees. Every reaction reads only *current* states (the
+/// ego's, or one scripted agent's pose), never anyone's future.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Reaction {
     /// Follows [`Agent::trajectory`] whatever the ego does.
@@ -64,6 +66,53 @@ pub enum Reaction {
         stop_travel: f64,
         clear_x: f64,
     },
+    /// Drives along the ego's lane (heading 0, centred on `lane_y`) at `speed` and stops for
+    /// agent `yield_to` (a walker) while that walker is on its lane or about to step onto it
+    /// ahead of it: it brakes at up to `decel` to stand [`WALKER_STANDOFF_M`] short of the
+    /// walker, waits while they are in the lane and drives on (2 m/s²) once they are clear.
+    /// The walker must be scripted, so the lead reads its pose at the same step whatever the
+    /// order of integration.
+    StopForWalker {
+        speed: f64,
+        decel: f64,
+        yield_to: usize,
+        lane_y: f64,
+    },
+}
+
+/// How far short of a crossing walker a [`Reaction::StopForWalker`] lead stands, metres.
+pub const WALKER_STANDOFF_M: f64 = 3.0;
+/// Half the lane a [`Reaction::StopForWalker`] lead keeps clear, metres (half a 3.5 m lane
+/// plus a pedestrian margin).
+const LEAD_HALF_BAND_M: f64 = 2.3;
+
+impl Reaction {
+    /// The agent this reaction watches besides the ego, if any.
+    pub fn watches(&self) -> Option<usize> {
+        match self {
+            Reaction::StopForWalker { yield_to, .. } => Some(*yield_to),
+            _ => None,
+        }
+    }
+
+    /// The same reaction with its watched agent's index mapped by `map` (agents are shuffled
+    /// after a scenario is built).
+    pub fn remapped(self, map: &[usize]) -> Self {
+        match self {
+            Reaction::StopForWalker {
+                speed,
+                decel,
+                yield_to,
+                lane_y,
+            } => Reaction::StopForWalker {
+                speed,
+                decel,
+                yield_to: map[yield_to],
+                lane_y,
+            },
+            other => other,
+        }
+    }
 }
 
 /// The mutable state of a reactive agent during a planner run.
@@ -77,7 +126,7 @@ pub struct ReactiveState {
 impl ReactiveState {
     pub fn start(reaction: &Reaction) -> Self {
         let speed = match reaction {
-            Reaction::YieldToEgo { speed, .. } => *speed,
+            Reaction::YieldToEgo { speed, .. } | Reaction::StopForWalker { speed, .. } => *speed,
             _ => 0.0,
         };
         Self {
@@ -87,12 +136,24 @@ impl ReactiveState {
         }
     }
 
-    /// Advances one step of `dt` given the ego's rear axle `ego_x`, speed and time `t`.
-    pub fn step(&mut self, reaction: &Reaction, ego_x: f64, ego_speed: f64, t: f64, dt: f64) {
+    /// Advances agent `me` one step of `dt` given the ego's rear axle `ego_x`, speed and time
+    /// `t`, and the other agents' current poses (`None` for a removed one). Returns `true`
+    /// when the agent it watches ([`Reaction::watches`]) made it brake or wait.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        me: &Agent,
+        ego_x: f64,
+        ego_speed: f64,
+        t: f64,
+        dt: f64,
+        others: &[Option<Pose>],
+        widths: &[f64],
+    ) -> bool {
         let ego_front = ego_x + crate::ego::EGO_FRONT;
         let ego_rear = ego_x - crate::ego::EGO_REAR;
-        match *reaction {
-            Reaction::Scripted => {}
+        match me.reaction {
+            Reaction::Scripted => false,
             Reaction::CrossWhenEgoStops {
                 speed,
                 travel,
@@ -111,6 +172,7 @@ impl ReactiveState {
                 } else {
                     self.speed = 0.0;
                 }
+                false
             }
             Reaction::YieldToEgo {
                 speed,
@@ -150,6 +212,51 @@ impl ReactiveState {
                     step = step.min(remaining.max(0.0));
                 }
                 self.travelled += step;
+                false
+            }
+            Reaction::StopForWalker {
+                speed,
+                decel,
+                yield_to,
+                lane_y,
+            } => {
+                let front = me.trajectory.at(0).x + self.travelled + me.length / 2.0;
+                let v = self.speed;
+                // The walker is in the way while on the lane (their body within the band), or
+                // about to step onto it: within 1.5 m of it and walking towards it.
+                let room = others.get(yield_to).copied().flatten().and_then(|q| {
+                    let half = widths.get(yield_to).copied().unwrap_or(0.5) / 2.0;
+                    let dy = q.y - lane_y;
+                    let on_lane = dy.abs() - half < LEAD_HALF_BAND_M;
+                    let towards = dy * q.heading.sin() < 0.0 && q.speed > 0.1;
+                    let about_to = towards && dy.abs() - half < LEAD_HALF_BAND_M + 1.5;
+                    let ahead = q.x - front;
+                    ((on_lane || about_to) && ahead > -0.5 && ahead < 40.0)
+                        .then_some(ahead - WALKER_STANDOFF_M)
+                });
+                // `released` marks "braking for the walker" here.
+                let dv = match room {
+                    Some(room) if room <= 0.3 || (v < 0.5 && room < 15.0) => -v,
+                    Some(room) => {
+                        // A driver holds speed until stopping needs half their braking,
+                        // then brakes firmly (at least 60 % of it) to stand short of the
+                        // walker.
+                        let need = v * v / (2.0 * room);
+                        if need >= 0.5 * decel || self.released {
+                            self.released = true;
+                            -(need.max(0.6 * decel).min(8.0) * dt).min(v)
+                        } else {
+                            (2.0 * dt).min(speed - v).max(0.0)
+                        }
+                    }
+                    None => {
+                        self.released = false;
+                        (2.0 * dt).min(speed - v).max(0.0)
+                    }
+                };
+                self.speed = (v + dv).max(0.0);
+                self.travelled += self.speed * dt;
+                room.is_some() && (dv < 0.0 || self.speed < 0.5)
             }
         }
     }

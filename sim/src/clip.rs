@@ -178,8 +178,11 @@ pub fn try_accept(
             .position(|s| s.reacting)
             .ok_or("the ego never reacted")?;
         let binding = run.steps[k_on].binding;
+        // The ego may first brake for an agent that is itself reacting to the cause (the
+        // chain: a lead stopping for a walker); the counterfactuals then prove which is which.
+        let through = |i: usize, j: usize| i == j || spec.agents[j].reaction.watches() == Some(i);
         let matches = match (&spec.intent, binding) {
-            (Intent::Object(i), Binding::Agent(j)) => *i == j,
+            (Intent::Object(i), Binding::Agent(j)) => through(*i, j),
             (Intent::Group(g), Binding::Agent(j)) => g.contains(&j),
             // A queue's lead may bind first; the counterfactuals prove the light is the cause.
             (Intent::Control(_), _) => true,

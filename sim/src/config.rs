@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 pub struct SimConfig {
     pub clip: ClipConfig,
     pub scenario_mix: ScenarioMix,
+    pub variants: VariantConfig,
     pub camera: CameraConfig,
     pub lighting: LightingConfig,
     pub traffic: TrafficConfig,
@@ -50,6 +51,23 @@ pub struct ScenarioMix {
     pub go: f64,
     pub stop_no_object: f64,
     pub multi_cause: f64,
+}
+
+/// How often each variant of a scenario occurs (docs/scenarios.md describes each one).
+/// `pedestrian_*` are relative weights within crossing_pedestrian; the others are shares
+/// (probabilities) within their scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VariantConfig {
+    pub pedestrian_waiting: f64,
+    pub pedestrian_behind_van: f64,
+    pub pedestrian_crossing: f64,
+    pub pedestrian_chain: f64,
+    pub crossing_cyclist: f64,
+    pub yielding_car: f64,
+    pub cyclist_ahead: f64,
+    pub lead_joins_queue: f64,
+    pub queue_at_red_light: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -152,6 +170,22 @@ impl Default for ScenarioMix {
             go: 1.0,
             stop_no_object: 0.5,
             multi_cause: 0.5,
+        }
+    }
+}
+
+impl Default for VariantConfig {
+    fn default() -> Self {
+        Self {
+            pedestrian_waiting: 0.35,
+            pedestrian_behind_van: 0.2,
+            pedestrian_crossing: 0.25,
+            pedestrian_chain: 0.2,
+            crossing_cyclist: 0.25,
+            yielding_car: 0.7,
+            cyclist_ahead: 0.2,
+            lead_joins_queue: 0.55,
+            queue_at_red_light: 0.6,
         }
     }
 }
@@ -317,6 +351,30 @@ impl SimConfig {
             weights.iter().all(|w| w.is_finite() && *w >= 0.0) && weights.iter().sum::<f64>() > 0.0,
             "scenario_mix weights must be finite, ≥ 0 and not all 0"
         );
+        let v = &self.variants;
+        let pedestrian = [
+            v.pedestrian_waiting,
+            v.pedestrian_behind_van,
+            v.pedestrian_crossing,
+            v.pedestrian_chain,
+        ];
+        anyhow::ensure!(
+            pedestrian.iter().all(|w| w.is_finite() && *w >= 0.0)
+                && pedestrian.iter().sum::<f64>() > 0.0,
+            "variants.pedestrian_* weights must be finite, ≥ 0 and not all 0"
+        );
+        for (name, share) in [
+            ("crossing_cyclist", v.crossing_cyclist),
+            ("yielding_car", v.yielding_car),
+            ("cyclist_ahead", v.cyclist_ahead),
+            ("lead_joins_queue", v.lead_joins_queue),
+            ("queue_at_red_light", v.queue_at_red_light),
+        ] {
+            anyhow::ensure!(
+                (0.0..=1.0).contains(&share),
+                "variants.{name} is a share and must be in [0, 1], got {share}"
+            );
+        }
         let cam = &self.camera;
         anyhow::ensure!(
             (16..=4096).contains(&cam.width) && (16..=4096).contains(&cam.height),
@@ -485,6 +543,17 @@ go = 1.0                   # no interaction, only distractors (incl. cars that g
 stop_no_object = 0.5       # red light or stop sign (often queued behind a lead at the light)
 multi_cause = 0.5          # pedestrians crossing one after another: only removing the whole
                            # group frees the ego, and the group is minimal
+
+[variants]             # how often each variant of a scenario occurs (docs/scenarios.md)
+pedestrian_waiting = 0.35     # crossing_pedestrian, relative weights: waiting at a zebra kerb,
+pedestrian_behind_van = 0.2   # stepping out from behind a parked van,
+pedestrian_crossing = 0.25    # already crossing,
+pedestrian_chain = 0.2        # crossing in front of a lead car, which stops; the ego stops behind it
+crossing_cyclist = 0.25       # crossing_vehicle: share with a cyclist from the right as the cause
+yielding_car = 0.7            # crossing_vehicle: share with a car from the left that gives way
+cyclist_ahead = 0.2           # congestion: share following a slow cyclist instead of a braking lead
+lead_joins_queue = 0.55       # congestion: share of stopping leads that join a standing queue
+queue_at_red_light = 0.6      # stop_no_object: share of red-from-start lights with a lead queued
 
 [camera]               # pinhole dash camera on the ego
 width = 320            # image size, pixels

@@ -20,8 +20,10 @@
 //!
 //! Longitudinal control is the Intelligent Driver Model (Treiber): the acceleration is the
 //! minimum over a free-road term and one IDM interaction term per constraint. Reactive agents
-//! ([`crate::agents::Reaction`]) are integrated here, after the ego, from the ego's state, so a
-//! re-simulation without some agent re-runs them too and counterfactuals stay exact.
+//! ([`crate::agents::Reaction`]) are integrated here, after the ego, from the ego's state and
+//! the current poses of the agents they watch, so a re-simulation without some agent re-runs
+//! them too and counterfactuals stay exact. An agent watched by a reactive agent that braked
+//! for it counts as an influencer (it acts on the ego through that agent).
 //!
 //! The per-step behaviour label comes from the planner's own state, so it is exact. The ego
 //! *starts* to react (`stop`) when a constraint makes it brake (deceleration ≥
@@ -262,6 +264,7 @@ pub fn simulate(
         .collect();
     let mut out = Vec::with_capacity(steps);
     let mut hidden_by = Vec::new();
+    let widths: Vec<f64> = agents.iter().map(|a| a.width).collect();
 
     for k in 0..steps {
         let t = k as f64 * dt;
@@ -573,9 +576,22 @@ pub fn simulate(
         x += 0.5 * (v + new_v) * dt;
         d += d_dot * dt;
         v = new_v;
-        for (a, r) in agents.iter().zip(reactive.iter_mut()) {
-            if let Some(state) = r {
-                state.step(&a.reaction, x, v, t + dt, dt);
+        // What a reactive agent sees of the others: their poses at this step (the ones
+        // it watches are scripted, so the order of integration does not matter).
+        let others: Vec<Option<Pose>> = poses
+            .iter()
+            .zip(removed)
+            .map(|(q, gone)| (!gone).then_some(*q))
+            .collect();
+        for (i, (a, r)) in agents.iter().zip(reactive.iter_mut()).enumerate() {
+            if let Some(state) = r
+                && state.step(a, x, v, t + dt, dt, &others, &widths)
+                && let Some(j) = a.reaction.watches()
+                && !removed[i]
+            {
+                // The watched agent acts on the ego through this one: removing it can change
+                // the ego's run, so its counterfactual must be simulated.
+                influencers[j] = true;
             }
         }
     }

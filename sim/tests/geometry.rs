@@ -339,3 +339,82 @@ fn a_braking_or_queued_car_shows_brake_lights_and_a_parked_one_does_not() {
     let parked = car(2, 25.0, lane_y, 4.5, 1.8, 1.5);
     assert!(!has_brake_lamps(&parked, 5), "parked: none");
 }
+
+/// Pixels of `painted` that differ from `background` by more than `tol` in any channel, as
+/// (column, row) pairs.
+fn changed_pixels(painted: &[u8], background: &[u8], width: u32, tol: i16) -> Vec<(u32, u32)> {
+    painted
+        .chunks(3)
+        .zip(background.chunks(3))
+        .enumerate()
+        .filter(|(_, (a, b))| {
+            a.iter()
+                .zip(*b)
+                .any(|(p, q)| (*p as i16 - *q as i16).abs() > tol)
+        })
+        .map(|(i, _)| (i as u32 % width, i as u32 / width))
+        .collect()
+}
+
+#[test]
+fn rendered_at_320_by_180_a_child_at_20_m_is_12_px_tall_and_a_lit_lamp_at_30_m_2_px_wide() {
+    // Measured on painted pixels, not on the projection: what the model actually receives.
+    let cfg = causeway_sim::SimConfig::default();
+    let cam = CameraModel::from_config(&cfg.camera);
+    assert_eq!(
+        (cam.width, cam.height),
+        (320, 180),
+        "the default frame is the model input"
+    );
+    let world = empty_world();
+    let pose = MountPose {
+        x: 0.0,
+        y: world.road.ego_lane_y(),
+        heading: 0.0,
+    };
+    let paint = |world: &World, agents: &[Agent]| {
+        let scene = build_scene(&cam, pose, world, agents, 0, 0.0, &lighting());
+        causeway_sim::render::paint(&scene, &lighting(), 0)
+    };
+    let empty = paint(&world, &[]);
+    let child = Agent {
+        kind: Kind::Child,
+        length: 0.3,
+        width: 0.4,
+        height: 1.2,
+        ..car(1, cfg.camera.forward_m + 20.0, pose.y + 1.0, 0.3, 0.4, 1.2)
+    };
+    let changed = changed_pixels(&paint(&world, &[child]), &empty, cam.width, 12);
+    let rows: Vec<u32> = changed.iter().map(|p| p.1).collect();
+    let tall = rows.iter().max().unwrap_or(&0) - rows.iter().min().unwrap_or(&0) + 1;
+    assert!(tall >= 12, "a child at 20 m covers {tall} rows");
+
+    // A red light whose near signal head is 30 m ahead of the camera.
+    let hr = world.road.half_road();
+    let mut junction = world.clone();
+    junction.intersection = Some(causeway_sim::world::Intersection {
+        x: cfg.camera.forward_m + 30.0 + 0.24 + hr + 0.6,
+        control: causeway_sim::world::Control::Light(causeway_sim::world::LightTiming {
+            yellow_at_s: Some(-10.0),
+            yellow_s: 3.0,
+            green_at_s: None,
+        }),
+    });
+    let painted = paint(&junction, &[]);
+    let lamp: Vec<(u32, u32)> = painted
+        .chunks(3)
+        .enumerate()
+        .filter(|(_, p)| p[0] > 170 && p[1] < 90 && p[2] < 90)
+        .map(|(i, _)| (i as u32 % cam.width, i as u32 / cam.width))
+        .filter(|p| p.1 < cam.height / 2)
+        .collect();
+    let widest_row = (0..cam.height)
+        .map(|r| lamp.iter().filter(|p| p.1 == r).count())
+        .max()
+        .unwrap_or(0);
+    assert!(
+        widest_row >= 2,
+        "the lit red lamp at 30 m is {widest_row} px wide ({} red pixels)",
+        lamp.len()
+    );
+}

@@ -338,3 +338,78 @@ fn queued_behind_a_lead_at_a_red_light_the_ego_brakes_for_the_lead_but_the_light
     }
     assert!(queued >= 1, "{queued} of 16 clips queue behind a lead");
 }
+
+#[test]
+fn in_the_chain_the_ego_stops_behind_a_lead_that_stops_for_a_walker_and_the_walker_is_the_cause() {
+    // The lead brakes first and the ego brakes for the lead, yet without the walker the lead
+    // would not have stopped (so the ego goes), while without the lead the ego still meets
+    // the walker on the zebra: the walker alone is the risk object, the lead a distractor.
+    let mut cfg = common::small_config();
+    cfg.variants.pedestrian_waiting = 0.0;
+    cfg.variants.pedestrian_behind_van = 0.0;
+    cfg.variants.pedestrian_crossing = 0.0;
+    let mut chains = 0;
+    let mut attempts = 0;
+    let mut standing = 0;
+    for i in 0..8 {
+        let (acc, tries) = simulate_clip(&cfg, 23, i, Scenario::CrossingPedestrian).expect("clip");
+        let Intent::Object(cause) = acc.spec.intent else {
+            panic!("single cause")
+        };
+        let Some(lead) = acc
+            .spec
+            .agents
+            .iter()
+            .position(|a| a.reaction.watches() == Some(cause))
+        else {
+            panic!("clip {i}: no lead watches the cause")
+        };
+        chains += 1;
+        attempts += tries;
+        let w = acc.window.expect("window");
+        let lead_speed = |f: u32| {
+            acc.spec.agents[lead]
+                .trajectory
+                .at(acc.frame_steps[f as usize])
+                .speed
+        };
+        let slowest = (w.start..=w.end)
+            .map(lead_speed)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            slowest < 2.0,
+            "clip {i}: the lead all but stops ({slowest:.1} m/s)"
+        );
+        if slowest < 0.5 {
+            standing += 1;
+        }
+        assert!(
+            lead_speed(0) > 5.0,
+            "clip {i}: and was driving at the clip's start"
+        );
+        assert!(
+            !stops_in_window(&acc, &behaviours_without(&acc, &[cause])),
+            "clip {i}: without the walker the lead drives on and so does the ego"
+        );
+        assert!(
+            stops_in_window(&acc, &behaviours_without(&acc, &[lead])),
+            "clip {i}: without the lead the ego still stops for the walker"
+        );
+        assert_eq!(
+            acc.spec.agents[lead].role,
+            causeway_sim::agents::Role::Distractor
+        );
+    }
+    assert_eq!(
+        chains, 8,
+        "with only the chain variant enabled every clip is one"
+    );
+    assert!(
+        standing >= 6,
+        "the lead comes to a standstill in {standing} of 8"
+    );
+    assert!(
+        attempts <= 24,
+        "{attempts} proposals for 8 chains: most proposals must be accepted"
+    );
+}

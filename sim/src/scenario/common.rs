@@ -240,15 +240,16 @@ impl<'a> Builder<'a> {
         travel: f64,
     ) -> Motion {
         if start_s <= 0.0 {
-            // Already walking at t = 0: move the start back along the path.
-            let back = -start_s * speed;
+            // Set off before t = 0: at t = 0 the walker is already `ahead` metres down the
+            // path (and may have arrived).
+            let ahead = (-start_s * speed).min(travel);
             Motion {
-                x: x - heading.cos() * back,
-                y: y - heading.sin() * back,
+                x: x + heading.cos() * ahead,
+                y: y + heading.sin() * ahead,
                 heading,
-                speed,
+                speed: if ahead < travel { speed } else { 0.0 },
                 phases: Vec::new(),
-                max_travel_m: Some(travel + back),
+                max_travel_m: Some(travel - ahead),
             }
         } else {
             Motion {
@@ -652,6 +653,7 @@ impl<'a> Builder<'a> {
         let mut agents: Vec<Agent> = order.iter().map(|&old| self.agents[old].clone()).collect();
         for (i, a) in agents.iter_mut().enumerate() {
             a.id = TrackId(i as u32 + 1);
+            a.reaction = a.reaction.remapped(&new_index);
         }
         let intent = match self.intent.clone() {
             Intent::Object(i) => Intent::Object(new_index[i]),

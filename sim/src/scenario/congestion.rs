@@ -10,7 +10,7 @@ use crate::scenario::Intent;
 use crate::scenario::common::{Builder, Distractors};
 
 pub(crate) fn build(b: &mut Builder) {
-    if b.chance(0.2) {
+    if b.chance(b.cfg.variants.cyclist_ahead) {
         return cyclist_ahead(b);
     }
     let world = b.make_world(None, None);
@@ -41,7 +41,7 @@ pub(crate) fn build(b: &mut Builder) {
     }];
     // The queue moves on again after a while (so the ego's wait ends inside many clips),
     // unless the lead is stuck behind standing cars.
-    let queue_ahead = stops && b.chance(0.55);
+    let queue_ahead = stops && b.chance(b.cfg.variants.lead_joins_queue);
     if stops && !queue_ahead && b.chance(0.7) {
         let stopped_at = brake_at + speed / decel;
         phases.push(SpeedPhase {

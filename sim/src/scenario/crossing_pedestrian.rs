@@ -1,11 +1,17 @@
 //! A pedestrian makes the ego stop at a crosswalk (mid-block or at an intersection), in one of
-//! three ways, each of which a collision rule sees differently:
+//! four ways (weights in the config's `[variants]`), each of which a collision rule or a
+//! position rule sees differently:
 //! - **waiting at the kerb** (reactive): the pedestrian stands at the zebra's kerb facing the
 //!   road; the ego stops for them (their speed is 0: a constant-velocity TTC sees no course),
 //!   and they cross once the ego has stopped; a second pedestrian loiters at the same kerb
 //!   facing along the sidewalk and is not a cause;
 //! - **stepping out from behind a van** at the curb: seen late, a hard brake;
-//! - **crossing**: already walking over the zebra when the ego arrives.
+//! - **crossing**: already walking over the zebra when the ego arrives;
+//! - **the chain**: a lead car ahead in the ego's lane stops for the pedestrian crossing in
+//!   front of it, and the ego stops behind the lead. The ego brakes *for the lead*, yet the
+//!   cause is the pedestrian: without them the lead would not have stopped (the lead reacts
+//!   to the walker, [`Reaction::StopForWalker`], and is re-simulated with the ego), while
+//!   without the lead the ego still meets the pedestrian on the zebra.
 //!
 //! Any variant may add a pedestrian on the roadway who crossed the same zebra earlier and is
 //! past the ego's lane (slowly walking on through the oncoming lane): same place, same
@@ -14,6 +20,7 @@
 use std::f64::consts::FRAC_PI_2;
 
 use crate::agents::{Kind, Motion, Reaction, Role};
+use crate::ego::EGO_FRONT;
 use crate::scenario::Intent;
 use crate::scenario::common::{Builder, Distractors};
 use crate::world::{CROSSWALK_DEPTH, Control, Crosswalk};
@@ -96,17 +103,67 @@ pub(crate) fn kerb_waiter(b: &mut Builder, cw: Crosswalk, from_right: bool, role
     idx
 }
 
+/// A lead car starting at `x0` that drives at `speed` and stops for walker `walker`.
+fn lead_stopping_for(b: &mut Builder, walker: usize, x0: f64, speed: f64) -> usize {
+    let lead = b.add_vehicle(
+        Kind::Car,
+        Motion::stationary(0.0, 0.0, 0.0),
+        Role::Distractor,
+    );
+    let lane_y = b.road.ego_lane_y();
+    let y = lane_y + b.uniform(-0.15, 0.15);
+    b.agents[lead].trajectory = Motion::constant(x0, y, 0.0, speed).sample(b.dt, b.steps);
+    b.agents[lead].reaction = Reaction::StopForWalker {
+        speed,
+        decel: b.uniform(3.0, 4.5),
+        yield_to: walker,
+        lane_y,
+    };
+    lead
+}
+
+/// Which of the four variants a clip is, from the configured weights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Variant {
+    Waiting,
+    BehindVan,
+    Crossing,
+    Chain,
+}
+
+fn pick_variant(b: &mut Builder) -> Variant {
+    let v = &b.cfg.variants;
+    let weights = [
+        (Variant::Waiting, v.pedestrian_waiting),
+        (Variant::BehindVan, v.pedestrian_behind_van),
+        (Variant::Crossing, v.pedestrian_crossing),
+        (Variant::Chain, v.pedestrian_chain),
+    ];
+    let total: f64 = weights.iter().map(|w| w.1).sum();
+    let mut u = b.uniform(0.0, total);
+    for (variant, w) in weights {
+        if u < w {
+            return variant;
+        }
+        u -= w;
+    }
+    Variant::Crossing
+}
+
 pub(crate) fn build(b: &mut Builder) {
-    let variant: f64 = b.uniform(0.0, 1.0);
+    let variant = pick_variant(b);
+    if variant == Variant::Chain {
+        return chain(b);
+    }
     let t_arr = b.uniform(6.0, 8.0);
     let cw = crosswalk_world(b, t_arr);
     let from_right = b.chance(0.5);
-    let cause = if variant < 0.45 {
+    let cause = if variant == Variant::Waiting {
         let c = kerb_waiter(b, cw, from_right, Role::Cause);
         let loiter_right = b.chance(0.5);
         b.kerb_loiterer(cw, loiter_right);
         c
-    } else if variant < 0.7 {
+    } else if variant == Variant::BehindVan {
         // A van or bus parked at the curb before the crosswalk hides a pedestrian who steps
         // out in front of it: seen late, a hard brake.
         let kind = if b.chance(0.3) { Kind::Bus } else { Kind::Suv };
@@ -144,6 +201,55 @@ pub(crate) fn build(b: &mut Builder) {
         )
     };
     b.intent = Intent::Object(cause);
+    bystanders(b, cw);
+}
+
+/// The chain: the ego follows the lead in its lane at a steady speed below its own desired
+/// one, at IDM's equilibrium gap (plain car following, `go`); the lead meets a walker who
+/// steps onto its lane when its front is 12–20 m short of the zebra, stops, and the ego stops
+/// behind it. Following closely matters: without the lead the ego reaches the zebra while the
+/// walker is still in its lane, so the lead alone is not a cause.
+fn chain(b: &mut Builder) {
+    let v0 = b.v0();
+    let speed = v0 * b.uniform(0.72, 0.85);
+    b.ego.initial_speed = speed;
+    // IDM at rest relative to the lead: a_max·(1 − (v/v0)⁴) = a_max·(s*/s)², s* = s0 + v·T.
+    let s_star = b.ego.min_gap + speed * b.ego.time_gap;
+    let gap = 1.05 * s_star / (1.0 - (speed / v0).powi(4)).sqrt();
+    let lead_len = 4.5; // about a car's length, for timing only
+    let x0 = EGO_FRONT + gap + lead_len / 2.0;
+    let t_conflict = b.uniform(3.5, 6.0);
+    let cw_x0 = x0 + lead_len / 2.0 + speed * t_conflict + b.uniform(12.0, 20.0);
+    let t_arr = (cw_x0 - EGO_FRONT) / v0;
+    let cw = crosswalk_world(b, t_arr);
+    // Mostly from the far kerb: a walker from the right may have left the ego's lane by the
+    // time an ego without the lead would arrive, which makes the lead a second cause (such
+    // proposals are redrawn).
+    let from_right = b.chance(0.3);
+    let speed_walk = b.uniform(0.9, 1.3);
+    let x = (cw.x0 + cw.x1) / 2.0 + b.uniform(-0.6, 0.6);
+    let walker = crosser(
+        b,
+        x,
+        from_right,
+        t_conflict,
+        speed_walk,
+        0.0,
+        Some(false),
+        Role::Cause,
+    );
+    let lead = lead_stopping_for(b, walker, x0, speed);
+    // Place the lead exactly `gap` ahead now that its length is known.
+    let l = b.agents[lead].length;
+    let start = b.agents[lead].trajectory.at(0);
+    let x = EGO_FRONT + gap + l / 2.0;
+    b.agents[lead].trajectory = Motion::constant(x, start.y, 0.0, speed).sample(b.dt, b.steps);
+    b.intent = Intent::Object(walker);
+    bystanders(b, cw);
+}
+
+/// Same-role distractors around the zebra, then the street's usual ones.
+fn bystanders(b: &mut Builder, cw: Crosswalk) {
     let world = b.world.take().expect("crosswalk_world sets the world");
     if b.chance(0.6) {
         // A pedestrian who crossed the same zebra earlier, from the right, slowly: past the

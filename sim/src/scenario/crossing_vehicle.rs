@@ -18,7 +18,7 @@ pub(crate) fn build(b: &mut Builder) {
     let world = b.make_world(Some(inter), None);
     let (band_lo, _) = b.ego_band();
     let t_conflict = t_arr + b.uniform(-1.0, 0.3);
-    let cause = if b.chance(0.25) {
+    let cause = if b.chance(b.cfg.variants.crossing_cyclist) {
         // A cyclist from the right: the same priority, a fifth of the size.
         let speed = b.uniform(4.0, 6.5);
         let m = Motion::constant(0.0, 0.0, FRAC_PI_2, speed);
@@ -40,7 +40,7 @@ pub(crate) fn build(b: &mut Builder) {
         )
     };
     let mut busy = vec![Approach::Northbound];
-    if b.chance(0.7) {
+    if b.chance(b.cfg.variants.yielding_car) {
         let t_course = t_conflict + b.uniform(-2.0, 0.5);
         b.yielding_cross_car(xi, t_course.max(1.5));
         busy.push(Approach::Southbound);

@@ -87,7 +87,7 @@ pub(crate) fn build(b: &mut Builder) {
     }
     let red_from_start =
         matches!(control, Control::Light(t) if t.yellow_at_s.is_some_and(|y| y < 0.0));
-    if red_from_start && b.chance(0.6) {
+    if red_from_start && b.chance(b.cfg.variants.queue_at_red_light) {
         let kind = b.distractor_vehicle_kind();
         let lead = b.add_vehicle(kind, Motion::stationary(0.0, 0.0, 0.0), Role::Distractor);
         let l = b.agents[lead].length;
