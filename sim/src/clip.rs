@@ -71,6 +71,8 @@ pub struct ClipOutput {
     pub detections: Option<Detections>,
     pub preview_png: Option<Vec<u8>>,
     pub attempts: u32,
+    /// The ego's cause acted through another agent reacting to it (the chain scenario).
+    pub chain: bool,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -489,11 +491,16 @@ pub fn generate_clip(
     } else {
         None
     };
+    let chain = match spec.intent {
+        Intent::Object(c) => spec.agents.iter().any(|a| a.reaction.watches() == Some(c)),
+        _ => false,
+    };
     Ok(ClipOutput {
         clip,
         jpegs,
         detections,
         preview_png,
         attempts,
+        chain,
     })
 }

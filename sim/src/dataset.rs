@@ -40,9 +40,84 @@ pub struct Summary {
     pub frames: usize,
     pub stop_frames: usize,
     pub per_scenario: BTreeMap<Scenario, usize>,
+    /// What the benchmark v2 goals count (issue 9, docs/scenarios.md).
+    pub stops: StopStats,
     /// Proposals redrawn because their simulated labels disagreed with the intent.
     pub redraws: u32,
     pub seconds: f64,
+}
+
+/// How the labelled windows of a data set look: the shares the benchmark promises.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StopStats {
+    /// Clips with a labelled window.
+    pub stop_clips: usize,
+    /// …in which the ego comes to a full stop (< 0.5 m/s) inside the window…
+    pub full_stops: usize,
+    /// …and of those, the ones in which it drives off again (> 1 m/s) before the clip ends.
+    pub resumed: usize,
+    /// Windows that end on the clip's last frame.
+    pub end_on_last_frame: usize,
+    /// Chain clips: the ego stops behind a lead that stops for the cause.
+    pub chains: usize,
+    pub cyclist_tracks: usize,
+}
+
+impl StopStats {
+    /// The counts of one clip; `chain` says whether its simulation was a chain.
+    pub fn of(clip: &causeway_core::Clip, chain: bool) -> Self {
+        let cyclist_tracks = clip
+            .tracks
+            .iter()
+            .filter(|t| t.category == causeway_core::Category::Cyclist)
+            .count();
+        let Some(w) = clip.labelled_window else {
+            return Self {
+                cyclist_tracks,
+                ..Self::default()
+            };
+        };
+        let speeds: Vec<f64> = clip.frames.iter().map(|f| f.ego.speed_mps).collect();
+        let (w0, w1) = (w.start as usize, (w.end as usize).min(speeds.len() - 1));
+        let first_standstill = (w0..=w1).find(|&f| speeds[f] < 0.5);
+        let resumed = first_standstill.is_some_and(|k| speeds[k..].iter().any(|v| *v > 1.0));
+        Self {
+            stop_clips: 1,
+            full_stops: usize::from(first_standstill.is_some()),
+            resumed: usize::from(resumed),
+            end_on_last_frame: usize::from(w1 + 1 == speeds.len()),
+            chains: usize::from(chain),
+            cyclist_tracks,
+        }
+    }
+
+    pub fn add(&mut self, other: Self) {
+        self.stop_clips += other.stop_clips;
+        self.full_stops += other.full_stops;
+        self.resumed += other.resumed;
+        self.end_on_last_frame += other.end_on_last_frame;
+        self.chains += other.chains;
+        self.cyclist_tracks += other.cyclist_tracks;
+    }
+}
+
+impl std::fmt::Display for StopStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let pct = |n: usize| 100.0 * n as f64 / self.stop_clips.max(1) as f64;
+        write!(
+            f,
+            "{} stop clips: {} ({:.1} %) with a full stop, {} of them resuming; {} ({:.1} %) \
+             windows end on the last frame; {} chain clips; {} cyclist tracks",
+            self.stop_clips,
+            self.full_stops,
+            pct(self.full_stops),
+            self.resumed,
+            self.end_on_last_frame,
+            pct(self.end_on_last_frame),
+            self.chains,
+            self.cyclist_tracks
+        )
+    }
 }
 
 impl std::fmt::Display for Summary {
@@ -61,7 +136,8 @@ impl std::fmt::Display for Summary {
             self.stop_frames,
             self.redraws,
             self.seconds
-        )
+        )?;
+        write!(f, "\n{}", self.stops)
     }
 }
 
@@ -230,7 +306,7 @@ pub fn generate(
         detections: opts.detections,
         preview: opts.preview,
     };
-    let results: Vec<anyhow::Result<(usize, usize, u32)>> = (0..clips)
+    let results: Vec<anyhow::Result<Written>> = (0..clips)
         .into_par_iter()
         .map(|i| {
             let output = clip::generate_clip(config, seed, i, scenarios[i], clip_opts)?;
@@ -245,14 +321,16 @@ pub fn generate(
         frames: 0,
         stop_frames: 0,
         per_scenario: BTreeMap::new(),
+        stops: StopStats::default(),
         redraws: 0,
         seconds: 0.0,
     };
     for (r, s) in results.into_iter().zip(&scenarios) {
-        let (frames, stops, attempts) = r?;
-        summary.frames += frames;
-        summary.stop_frames += stops;
-        summary.redraws += attempts - 1;
+        let w = r?;
+        summary.frames += w.frames;
+        summary.stop_frames += w.stop_frames;
+        summary.redraws += w.attempts - 1;
+        summary.stops.add(w.stats);
         *summary.per_scenario.entry(*s).or_default() += 1;
     }
     let manifest = manifest(seed, config, &scenarios);
@@ -262,7 +340,15 @@ pub fn generate(
     Ok(summary)
 }
 
-fn write_clip(out: &Path, output: &clip::ClipOutput) -> anyhow::Result<(usize, usize, u32)> {
+/// What writing one clip contributes to the [`Summary`].
+struct Written {
+    frames: usize,
+    stop_frames: usize,
+    attempts: u32,
+    stats: StopStats,
+}
+
+fn write_clip(out: &Path, output: &clip::ClipOutput) -> anyhow::Result<Written> {
     let clip = &output.clip;
     let dir = causeway_core::io::clip_dir(out, &clip.id);
     fs::create_dir_all(dir.join(causeway_core::io::FRAMES_DIR))
@@ -288,7 +374,12 @@ fn write_clip(out: &Path, output: &clip::ClipOutput) -> anyhow::Result<(usize, u
         .iter()
         .filter(|f| f.behaviour == causeway_core::Behaviour::Stop)
         .count();
-    Ok((clip.frames.len(), stops, output.attempts))
+    Ok(Written {
+        frames: clip.frames.len(),
+        stop_frames: stops,
+        attempts: output.attempts,
+        stats: StopStats::of(clip, output.chain),
+    })
 }
 
 /// What `--bench` measured.

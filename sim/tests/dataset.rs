@@ -28,6 +28,24 @@ fn a_generated_dataset_passes_the_validator() {
     let det = causeway_core::io::read_detections(dir.path(), &causeway_sim::clip::clip_id(0))
         .expect("detections readable");
     assert_eq!(det.frames.len(), frames);
+    // The summary's stop statistics count what was written.
+    let written: Vec<causeway_core::Clip> = (0..14)
+        .map(|i| {
+            causeway_core::io::read_clip(dir.path(), &causeway_sim::clip::clip_id(i))
+                .expect("clip readable")
+        })
+        .collect();
+    let windows: Vec<_> = written.iter().filter_map(|c| c.labelled_window).collect();
+    assert_eq!(summary.stops.stop_clips, windows.len());
+    assert_eq!(
+        summary.stops.end_on_last_frame,
+        windows
+            .iter()
+            .filter(|w| w.end as usize == frames - 1)
+            .count()
+    );
+    assert!(summary.stops.resumed <= summary.stops.full_stops);
+    assert!(summary.stops.full_stops <= summary.stops.stop_clips);
 }
 
 #[test]
