@@ -37,6 +37,13 @@
 //!   "k is my predicted track".
 //! * **Go/stop accuracy**: over windows with a factual P(go), the share where
 //!   `P(go) > threshold` matches the last frame's behaviour being `go`.
+//! * **Causal contrast** (methods with a factual P(go) and removal scores: the intervention
+//!   model): over the ground-truth samples, the mean change of P(go) when a risk object is
+//!   removed (`P(go | k removed) − P(go)`, averaged over the window's scored risk tracks
+//!   first) and when a non-risk object is removed (averaged over its scored non-risk tracks);
+//!   a window lacking a kind is left out of that mean. A model that answers for the right
+//!   reason moves P(go) far more for the cause than for a bystander. The same rule as
+//!   `python -m causeway_train evaluate`'s `d_risk` / `d_nonrisk` (docs/metrics.md).
 //!
 //! A present track is one with a box in at least one frame of the window. Windows without a
 //! result are wrong for Acc, count as unflagged for F1/FA, and are skipped by faithfulness and
@@ -176,6 +183,11 @@ pub struct Tally {
     pub faithfulness_agree: u64,
     pub go_stop_windows: u64,
     pub go_stop_correct: u64,
+    /// Sums of the per-window mean ΔP(go) and the windows counted, for the causal contrast.
+    pub d_risk_sum: f64,
+    pub d_risk_windows: u64,
+    pub d_nonrisk_sum: f64,
+    pub d_nonrisk_windows: u64,
 }
 
 /// One scenario's metrics, fractions in [0, 1]; `None` where nothing was counted.
@@ -190,6 +202,10 @@ pub struct Metrics {
     pub false_alarm: Option<f64>,
     pub faithfulness: Option<f64>,
     pub go_stop_accuracy: Option<f64>,
+    /// Causal contrast: mean ΔP(go) for removing a risk object, and a non-risk object (in
+    /// P(go) units, not fractions of samples).
+    pub d_risk: Option<f64>,
+    pub d_nonrisk: Option<f64>,
     /// Share of ground-truth samples that had a result at all.
     pub coverage: Option<f64>,
     pub counts: Tally,
@@ -236,6 +252,10 @@ impl Tally {
                     self.samples += 1;
                     if let Some(found) = found {
                         self.samples_with_result += 1;
+                        // Only the intervention model's scores are P(go | k removed).
+                        if let FlagRule::Intervention { .. } = rule {
+                            self.add_contrast(found, &risk);
+                        }
                         let predicted_box = found
                             .predicted
                             .or_else(|| match rule {
@@ -308,6 +328,32 @@ impl Tally {
         }
     }
 
+    /// One sample's causal contrast: the window's mean ΔP(go) over its risk and its
+    /// non-risk tracks (only a result with a factual P(go) has one).
+    fn add_contrast(&mut self, found: &WindowResult, risk: &BTreeSet<TrackId>) {
+        let Some(factual) = found.factual_p_go else {
+            return;
+        };
+        let mean_delta = |is_risk: bool| {
+            let deltas: Vec<f64> = found
+                .scores
+                .iter()
+                .filter(|s| risk.contains(&s.track) == is_risk)
+                .map(|s| f64::from(s.p_go_removed) - f64::from(factual))
+                .filter(|d| d.is_finite())
+                .collect();
+            (!deltas.is_empty()).then(|| deltas.iter().sum::<f64>() / deltas.len() as f64)
+        };
+        if let Some(d) = mean_delta(true) {
+            self.d_risk_sum += d;
+            self.d_risk_windows += 1;
+        }
+        if let Some(d) = mean_delta(false) {
+            self.d_nonrisk_sum += d;
+            self.d_nonrisk_windows += 1;
+        }
+    }
+
     pub fn metrics(&self) -> Metrics {
         let acc = |i: usize| ratio(self.correct[i], self.samples);
         let macc = (self.samples > 0).then(|| {
@@ -341,6 +387,9 @@ impl Tally {
             false_alarm: ratio(self.fa_flagged, self.fa_windows),
             faithfulness: ratio(self.faithfulness_agree, self.faithfulness_pairs),
             go_stop_accuracy: ratio(self.go_stop_correct, self.go_stop_windows),
+            d_risk: (self.d_risk_windows > 0).then(|| self.d_risk_sum / self.d_risk_windows as f64),
+            d_nonrisk: (self.d_nonrisk_windows > 0)
+                .then(|| self.d_nonrisk_sum / self.d_nonrisk_windows as f64),
             coverage: ratio(self.samples_with_result, self.samples),
             counts: self.clone(),
         }

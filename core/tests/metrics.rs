@@ -262,6 +262,44 @@ fn three_windows_give_the_hand_computed_numbers() {
 }
 
 #[test]
+fn the_causal_contrast_averages_over_each_windows_risk_and_non_risk_tracks_first() {
+    let clip = crossing_clip();
+    let results = vec![
+        // Not a sample (frame 2 is go): left out.
+        result("crossing", 2, Some(0.8), &[(1, 0.1), (2, 0.1)], None),
+        // Factual 0.2: risk track 1 +0.5; non-risk 2 and 3 +0.1 and +0.4, mean +0.25.
+        result(
+            "crossing",
+            3,
+            Some(0.2),
+            &[(1, 0.7), (2, 0.3), (3, 0.6)],
+            None,
+        ),
+        // Factual 0.6: risk −0.05; non-risk −0.2 and +0.05, mean −0.075.
+        result(
+            "crossing",
+            4,
+            Some(0.6),
+            &[(1, 0.55), (2, 0.4), (3, 0.65)],
+            None,
+        ),
+    ];
+    let m = &metrics::evaluate(std::slice::from_ref(&clip), &results, 3, MODEL)
+        [&Scenario::CrossingVehicle];
+    let near = |v: Option<f64>, want: f64| v.is_some_and(|v| (v - want).abs() < 1e-6);
+    assert!(near(m.d_risk, (0.5 - 0.05) / 2.0), "{:?}", m.d_risk);
+    assert!(near(m.d_nonrisk, (0.25 - 0.075) / 2.0), "{:?}", m.d_nonrisk);
+    // A baseline's scores are not P(go | k removed): it has no contrast.
+    let baseline = &metrics::evaluate(
+        std::slice::from_ref(&clip),
+        &results,
+        3,
+        FlagRule::Predicted,
+    )[&Scenario::CrossingVehicle];
+    assert_eq!((baseline.d_risk, baseline.d_nonrisk), (None, None));
+}
+
+#[test]
 fn a_baseline_is_judged_by_its_predicted_track() {
     let clip = crossing_clip();
     // Always picks track 2 (IoU 1/3 with the truth): never correct, every flag a false positive.

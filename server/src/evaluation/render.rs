@@ -1,7 +1,9 @@
 //! Layouts of a [`Table`]: one line per scenario × method, one column per metric, so a
 //! scenario's methods sit under each other and compare at a glance (the paper's and
 //! RiskBench's tables put methods in rows too). Percentages with one decimal; `—` where a
-//! metric is undefined for that scenario (e.g. FA where the ego stops for an object).
+//! metric is undefined for that scenario (e.g. FA where the ego stops for an object). The
+//! causal contrast (`dP risk`, `dP other`: mean ΔP(go) for removing a risk object and a
+//! non-risk object) is in P(go) units with a sign, three decimals.
 
 use causeway_core::metrics::Metrics;
 
@@ -13,15 +15,21 @@ pub const COLUMNS: [&str; 11] = [
     "FA", "faithful",
 ];
 const GO_STOP: &str = "go/stop";
+const CONTRAST: [&str; 2] = ["dP risk", "dP other"];
 
 fn percent(value: Option<f64>) -> String {
     value.map_or_else(|| "—".to_owned(), |v| format!("{:.1}", v * 100.0))
+}
+
+fn delta(value: Option<f64>) -> String {
+    value.map_or_else(|| "—".to_owned(), |v| format!("{v:+.3}"))
 }
 
 /// The cells of every line, header first.
 pub fn cells(table: &Table) -> Vec<Vec<String>> {
     let mut header: Vec<String> = COLUMNS.iter().map(|s| (*s).to_owned()).collect();
     header.push(GO_STOP.to_owned());
+    header.extend(CONTRAST.iter().map(|s| (*s).to_owned()));
     let mut lines = vec![header];
     for scenario in &table.scenarios {
         for method in &table.methods {
@@ -59,6 +67,8 @@ fn line(scenario: &str, method: &str, clips: usize, m: &Metrics) -> Vec<String> 
         percent(m.false_alarm),
         percent(m.faithfulness),
         percent(m.go_stop_accuracy),
+        delta(m.d_risk),
+        delta(m.d_nonrisk),
     ]
 }
 
