@@ -258,17 +258,19 @@ fn operators_can_be_chosen_and_the_table_is_printed_as_text_and_markdown() {
         .find(|l| l.starts_with("crossing_vehicle") && l.contains("tiny conv-mask"))
         .expect("a crossing_vehicle line");
     let cells: Vec<&str> = line.split_whitespace().collect();
-    // scenario, method (two words), clips, samples, coverage, Acc@0.5, Acc@0.75, mAcc, F1, FA, faithful, go/stop
+    // scenario, method (two words), clips, samples, coverage, Acc@0.5, Acc@0.75, mAcc, F1, FA,
+    // faithful, go/stop, dP risk, dP other
     assert_eq!(
         &cells[3..],
         [
-            "1", "2", "100.0", "100.0", "50.0", "55.0", "50.0", "—", "66.7", "66.7"
+            "1", "2", "100.0", "100.0", "50.0", "55.0", "50.0", "—", "66.7", "66.7", "+0.225",
+            "+0.087"
         ]
     );
 
     let md = std::fs::read_to_string(&markdown).expect("markdown written");
     assert!(md.contains("| scenario | method | clips |"), "{md}");
-    assert!(md.contains("| crossing_vehicle | tiny conv-mask | 1 | 2 | 100.0 | 100.0 | 50.0 | 55.0 | 50.0 | — | 66.7 | 66.7 |"), "{md}");
+    assert!(md.contains("| crossing_vehicle | tiny conv-mask | 1 | 2 | 100.0 | 100.0 | 50.0 | 55.0 | 50.0 | — | 66.7 | 66.7 | +0.225 | +0.087 |"), "{md}");
 }
 
 #[test]
