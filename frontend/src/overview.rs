@@ -158,6 +158,7 @@ fn Evaluation(m: MetricsResponse) -> impl IntoView {
         "No reviewer's label overrides the data set's ground truth yet: these are the data set's numbers.".into()
     };
     let t2 = table.clone();
+    let t3 = table.clone();
     view! {
         <div class="review-progress" data-testid="review-progress">
             <div class="bar"><div class="fill" style:width=format!("{:.1}%", progress * 100.0)></div></div>
@@ -185,6 +186,7 @@ fn Evaluation(m: MetricsResponse) -> impl IntoView {
                         .collect_view()}
                 </div>
                 {move || scenario.get().map(|s| view! { <MetricsTable table=table.clone() scenario=s /> })}
+                {move || scenario.get().map(|s| view! { <ContrastNote table=t3.clone() scenario=s /> })}
                 <p class="hint">
                     {format!(
                         "Split {} of {} · window T = {} frames · go when P(go) > {}. Acc@0.5 / Acc@0.75: the named object overlaps a ground-truth risk object with IoU ≥ 0.5 / 0.75; mAcc averages over IoU 0.5–0.95; false alarms: windows where no object is to blame but one is named.",
@@ -252,6 +254,38 @@ fn MetricsTable(table: Table, scenario: Scenario) -> impl IntoView {
             </tbody>
         </table>
     }
+}
+
+/// The causal contrast in words, per intervention model: does removing the cause move the
+/// model's P(go) more than removing a bystander? The question a non-engineer asks of "the
+/// model found the risk object": did it find it for the right reason.
+#[component]
+fn ContrastNote(table: Table, scenario: Scenario) -> impl IntoView {
+    let lines: Vec<String> = table
+        .methods
+        .iter()
+        .filter(|r| r.kind == MethodKind::Intervention)
+        .filter_map(|r| {
+            let m = r.scenarios.get(&scenario)?;
+            let (risk, other) = (m.d_risk?, m.d_nonrisk?);
+            let ratio = if other > 0.005 && risk > 0.0 {
+                format!(" ({:.1}× as much)", risk / other)
+            } else {
+                String::new()
+            };
+            Some(format!(
+                "{}: removing the risk object changes P(go) by {risk:+.2} on average, removing another object by {other:+.2}{ratio}.",
+                r.method
+            ))
+        })
+        .collect();
+    (!lines.is_empty()).then(|| {
+        view! {
+            <div class="note" data-testid="contrast-note">
+                {lines.into_iter().map(|l| view! { <p>{l}</p> }).collect_view()}
+            </div>
+        }
+    })
 }
 
 /// mAcc of every method in every scenario: grouped horizontal bars.

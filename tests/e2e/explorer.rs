@@ -108,6 +108,16 @@ async fn a_reviewer_logs_in_and_sees_the_evaluation_overview() -> Result<()> {
     b.log_in(&server, REVIEWER).await?;
     b.wait_for("[data-testid=metrics-table]").await?;
     b.wait_for("[data-testid=metrics-chart]").await?;
+    // The causal contrast, in words, from the model's stored scores.
+    let contrast = b
+        .wait_for("[data-testid=contrast-note]")
+        .await?
+        .text()
+        .await?;
+    ensure!(
+        contrast.contains("removing the risk object changes P(go) by"),
+        "contrast note reads {contrast:?}"
+    );
     let progress = b
         .wait_for("[data-testid=review-progress]")
         .await?
