@@ -26,8 +26,9 @@ def inputs(b: int, n: int, seed: int = 0, t: int = 3, h: int = 32, w: int = 64):
 
 @pytest.mark.parametrize("name", sorted(VARIANTS))
 @pytest.mark.parametrize("n", [0, 1, 7])
-def test_every_variant_runs_forward_and_backward_and_every_parameter_gets_a_gradient(name, n):
-    model = tiny_model(name, dropout=0.0).train()
+@pytest.mark.parametrize("roi_stage", [0, 1])
+def test_every_variant_runs_forward_and_backward_and_every_parameter_gets_a_gradient(name, n, roi_stage):
+    model = tiny_model(name, dropout=0.0, roi_stage=roi_stage).train()
     out = model(*inputs(3, n))
     logits = logits_of(out)
     assert logits.shape == (3, 2) and torch.isfinite(logits).all()
@@ -127,7 +128,7 @@ def test_resnet_weights_of_another_layout_are_refused_with_the_key_named():
 
 
 def test_invalid_configs_are_refused_with_the_reason():
-    with pytest.raises(ValueError, match="multiple of the feature stride"):
+    with pytest.raises(ValueError, match="multiple of the backbone.s stride"):
         ModelConfig(input_width=100, input_height=96)
     with pytest.raises(ValueError, match="vanilla CNN has no mask"):
         ModelConfig(backbone="vanilla", mask_mode="conv")
@@ -153,3 +154,19 @@ def test_the_feature_operator_removes_on_the_feature_map_as_the_contract_says(ti
     assert np.allclose(feat[:2], conv, atol=1e-5)  # no hole: identical; list-only: identical
     assert abs(feat[3] - feat[0]) > 1e-6  # zeroing the object's cells changes P(go)
     assert abs(feat[2] - feat[1]) > 1e-6
+
+
+def test_an_object_branch_on_an_earlier_stage_pools_a_finer_map_and_ships_monolithic_only(tmp_path):
+    model = tiny_model("partial_cnn_object", roi_stage=1).eval()
+    cfg = model.cfg
+    assert (cfg.feature_stride, cfg.feature_channels, cfg.ego_channels) == (4, 8, 32)
+    frames, masks, boxes, valid = inputs(2, 3)
+    with torch.no_grad():
+        fmap, ego = model.encoder(frames.flatten(0, 1), masks.flatten(0, 1))
+    assert fmap.shape[-2:] == (32 // 4, 64 // 4) and ego.shape == (6, 32)
+    # Its encoder output is not what the split pair's contract needs (ego = mean of the map).
+    from causeway_train.export import export_graphs
+    with pytest.raises(ValueError, match="monolithic only"):
+        export_graphs(model, tmp_path, "fine", split=True)
+    with pytest.raises(ValueError, match="roi_stage"):
+        ModelConfig(**{**TINY, "roi_stage": 4})

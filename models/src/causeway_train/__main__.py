@@ -55,7 +55,8 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--log-every", type=int, default=20)
     t.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     for name, kind in [("input-width", int), ("input-height", int), ("frames", int), ("width", int),
-                       ("hidden", int), ("roi-size", int), ("roi-channels", int), ("dropout", float)]:
+                       ("hidden", int), ("roi-size", int), ("roi-channels", int), ("dropout", float),
+                       ("roi-stage", int)]:
         t.add_argument(f"--{name}", type=kind, default=None, help="model config override")
     t.add_argument("--blocks", type=_ints, default=None, help="model config override, e.g. 2,2,2")
 
@@ -89,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
 
         overrides = {k.replace("-", "_"): getattr(args, k.replace("-", "_")) for k in
                      ["input-width", "input-height", "frames", "width", "hidden", "roi-size", "roi-channels",
-                      "dropout", "blocks"]}
+                      "dropout", "blocks", "roi-stage"]}
         tc = TrainConfig(data=args.data, out=args.out, variant=args.variant, epochs=args.epochs,
                          batch_size=args.batch_size, lr=args.lr, weight_decay=args.weight_decay, seed=args.seed,
                          max_minutes=args.max_minutes, limit_clips=args.limit_clips,
@@ -108,7 +109,9 @@ def main(argv: list[str] | None = None) -> int:
         from .train import load_run
 
         model, config = load_run(args.run)
-        split = not args.no_split and model.cfg.aggregation != "attention"
+        # The split pair's contract (ego_feature = mean of feature_map) holds only when the
+        # object branch pools the last stage; other models ship the monolithic graph only.
+        split = not args.no_split and model.cfg.aggregation != "attention" and model.cfg.roi_stage == 0
         files = export_graphs(model, Path(args.out_dir), args.name, split=split)
         report = None if args.no_parity else parity(model, files)
         mpath = Path(args.run) / "metrics.json"

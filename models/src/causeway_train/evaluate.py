@@ -184,6 +184,9 @@ def _intervene_on_features(model: DrivingModel, windows: WindowSet, i: int, devi
     t, n = boxes.shape[:2]
     frames = normalise(torch.from_numpy(np.ascontiguousarray(windows.frames_of(w))).to(device))  # [T, 3, H, W]
     ones = torch.ones(t, 1, windows.height, windows.width, device=device)  # [T, 1, H, W]
+    if model.cfg.roi_stage:
+        raise ValueError("the feature operator edits the map the ego feature is pooled from; this "
+                         "model's object branch pools an earlier stage (roi_stage), so it has none")
     fmap, _ = model.encoder(frames, ones)  # [T, C, h, w]
     h, wd = fmap.shape[-2:]
     s = model.cfg.feature_stride

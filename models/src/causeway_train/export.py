@@ -99,6 +99,9 @@ def export_graphs(model: DrivingModel, out_dir: Path, name: str, split: bool = T
     if split:
         if attention:
             raise ValueError("the attention variant is exported monolithic only (docs/model-contract.md)")
+        if model.cfg.roi_stage:
+            raise ValueError("a model whose object branch pools an earlier stage (roi_stage) is exported "
+                             "monolithic only: its ego feature is not the mean of that map")
         cfg = model.cfg
         frame = ex["frames"].flatten(0, 1)
         mask = ex["masks"].flatten(0, 1)

@@ -5,15 +5,17 @@ Towards Driver-centric Risk Assessment: Risk Object Identification via Causal In
 Shape symbols (used in every docstring and comment below):
     B  windows in a batch          T  frames per window (3 at 3 fps in the paper)
     N  objects per window, padded; `obj_valid` [B, N] says which are real
-    H, W  model input size         s  feature stride (16 with three stages)
-    C  feature channels            h, w = H / s, W / s   feature map size
+    H, W  model input size         s  feature stride of the map the object branch pools
+    C  its channels                   (16 = the last of three stages; 4 or 8 with roi_stage)
+    h, w = H / s, W / s   feature map size
     R  RoIAlign output size        D  channels an object's RoI is reduced to (the paper's 20)
     E  LSTM hidden size
 
     frames [B,T,3,H,W], masks [B,T,1,H,W]
       -> Encoder, one frame at a time: partial-convolution ResNet
-         feature_map [B*T,C,h,w]; ego_feature = mean over h,w [B*T,C]
-    ego_features [B,T,C] -> ego LSTM -> h_e [B,E]
+         feature_map [B*T,C,h,w] (the last stage's, or stage `roi_stage`'s);
+         ego_feature = mean over the last stage's map [B*T,C_last]
+    ego_features [B,T,C_last] -> ego LSTM -> h_e [B,E]
     boxes [B,T,N,4] (+1 always-invalid dummy) -> 1x1 conv of feature_map to D channels
       -> RoIAlign [B*T*(N+1),D,R,R] -> ReLU, flatten [.., D*R*R]
       -> object LSTM, shared by all objects -> h_i [B,N+1,E]
@@ -28,6 +30,12 @@ Why it is shaped so:
   state-dict keys) so ImageNet weights of a torchvision ResNet load into it
   (`load_torchvision_resnet`). It stops after three stages (stride 16): at 160x96 a fourth
   stage would leave a 5x3 map, too coarse for RoIAlign on pedestrians.
+- `roi_stage` (model v2): the object branch may pool from an earlier, finer stage (stride 4
+  or 8) while the ego branch keeps the last one. At 160x96 a pedestrian is 5-8 px tall, under
+  half a cell of the stride-16 map, so an 8x8 RoIAlign of it is mostly interpolated
+  background; a stride-4 map gives it two cells for a fraction of the cost of a larger input.
+  The encoder's `feature_map` output is then that finer map (the card's feature_stride and
+  feature_channels say which), so the ONNX contract does not change.
 - The model always appends one invalid dummy object inside `Decoder.forward`: ONNX Runtime's
   LSTM aborts the whole process at batch 0, which N = 0 would otherwise produce.
 - `window / clamp(count, min=1)` instead of `window / (count + eps)`: torch 2.9.1's ONNX
@@ -71,6 +79,9 @@ class ModelConfig:
     hidden: int = 256
     fc: tuple[int, ...] = (100, 50, 10)
     dropout: float = 0.5  # on the LSTM hidden states (the paper's keep probability 0.5)
+    # The backbone stage (1-based) whose map the object branch pools from; 0: the last stage
+    # (the paper). The ego branch always averages the last stage.
+    roi_stage: int = 0
 
     def __post_init__(self) -> None:
         self.blocks = tuple(int(b) for b in self.blocks)
@@ -87,19 +98,33 @@ class ModelConfig:
             raise ValueError("model config: attention aggregates objects; it needs use_objects")
         if not 1 <= len(self.blocks) <= 4 or min(self.blocks) < 1:
             raise ValueError(f"model config: blocks {self.blocks} must be 1 to 4 stages of >= 1 block")
-        s = self.feature_stride
+        if not 0 <= self.roi_stage <= len(self.blocks):
+            raise ValueError(
+                f"model config: roi_stage {self.roi_stage} must be 0 (the last stage) or a stage "
+                f"1..{len(self.blocks)}"
+            )
+        s = 4 * 2 ** (len(self.blocks) - 1)
         if self.input_width % s or self.input_height % s:
             raise ValueError(
                 f"model config: input {self.input_width}x{self.input_height} must be a multiple of "
-                f"the feature stride {s}"
+                f"the backbone's stride {s}"
             )
 
     @property
+    def roi_source(self) -> int:
+        """The 1-based stage the object branch (and the encoder's feature_map) comes from."""
+        return self.roi_stage or len(self.blocks)
+
+    @property
     def feature_stride(self) -> int:
-        return 4 * 2 ** (len(self.blocks) - 1)
+        return 4 * 2 ** (self.roi_source - 1)
 
     @property
     def feature_channels(self) -> int:
+        return self.width * 2 ** (self.roi_source - 1)
+
+    @property
+    def ego_channels(self) -> int:
         return self.width * 2 ** (len(self.blocks) - 1)
 
     def to_dict(self) -> dict:
@@ -182,7 +207,8 @@ class BasicBlock(nn.Module):
 
 
 class Backbone(nn.Module):
-    """ResNet stem + `len(blocks)` stages; [B,3,H,W], [B,1,H,W] -> [B,C,h,w], [B,1,h,w]."""
+    """ResNet stem + `len(blocks)` stages; [B,3,H,W], [B,1,H,W] -> the last map [B,C,h,w] and
+    the map of stage `tap` (1-based; the same tensor when `tap` is the last stage)."""
 
     def __init__(self, cfg: ModelConfig):
         super().__init__()
@@ -201,22 +227,26 @@ class Backbone(nn.Module):
             cin = cout
         self.stages = len(cfg.blocks)
 
-    def forward(self, x: torch.Tensor, m: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def forward(self, x: torch.Tensor, m: torch.Tensor, tap: int | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         x, m = self.conv1(x, m)
         x = F.relu(self.bn1(x))
         # Max pooling x * m: masked cells are 0 and every valid value is >= 0 after the ReLU,
         # so a masked cell never wins over a valid one; a cell is valid if any input was.
         x = F.max_pool2d(x * m, 3, 2, 1)
         m = F.max_pool2d(m, 3, 2, 1)
+        tapped = None
         for i in range(self.stages):
             for block in getattr(self, f"layer{i + 1}"):
                 x, m = block(x, m)
-        return x, m
+            if tap == i + 1:
+                tapped = x
+        return x, (x if tapped is None else tapped)
 
 
 class Encoder(nn.Module):
-    """One frame: frame [B,3,H,W] (normalised), mask [B,1,H,W] -> feature_map [B,C,h,w],
-    ego_feature [B,C] (the paper's ego representation: average pooling of the last map)."""
+    """One frame: frame [B,3,H,W] (normalised), mask [B,1,H,W] -> feature_map [B,C,h,w] (the
+    object branch's source), ego_feature [B,C_last] (the paper's ego representation: average
+    pooling of the last map)."""
 
     def __init__(self, cfg: ModelConfig):
         super().__init__()
@@ -234,8 +264,8 @@ class Encoder(nn.Module):
             # and the convolutions are told nothing is missing.
             frame = frame * mask
             mask = torch.ones_like(mask)
-        feature_map, _ = self.backbone(frame, mask)
-        return feature_map, feature_map.mean(dim=(2, 3))
+        last, feature_map = self.backbone(frame, mask, self.cfg.roi_source)
+        return feature_map, last.mean(dim=(2, 3))
 
 
 class Decoder(nn.Module):
@@ -246,7 +276,7 @@ class Decoder(nn.Module):
         super().__init__()
         self.cfg = cfg
         c, e = cfg.feature_channels, cfg.hidden
-        self.ego_lstm = nn.LSTM(c, e, batch_first=True)
+        self.ego_lstm = nn.LSTM(cfg.ego_channels, e, batch_first=True)
         g_dim = e
         if cfg.use_objects:
             self.roi_reduce = nn.Conv2d(c, cfg.roi_channels, 1)
