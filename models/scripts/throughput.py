@@ -1,7 +1,8 @@
 """Training throughput (windows/s, forward + backward + Adam step, batch 16, T = 3, N = 8
 objects) of the reference variant at several input sizes, measured in one process one after
-another so that the ratio holds under whatever else shares the CPU.
-Usage: python models/scripts/throughput.py [--steps 6] [--threads 2] WxH ..."""
+another so that the ratio holds under whatever else shares the CPU. A size may end in
+`:roiK` for an object branch on backbone stage K (`--roi-stage`), e.g. `160x96:roi1`.
+Usage: python models/scripts/throughput.py [--steps 6] [--threads 2] WxH[:roiK] ..."""
 
 import argparse
 import os
@@ -14,8 +15,8 @@ import torch.nn.functional as F  # noqa: E402
 from causeway_train.model import DrivingModel, ModelConfig, logits_of  # noqa: E402
 
 
-def windows_per_s(width: int, height: int, steps: int, batch: int = 16, n: int = 8) -> float:
-    model = DrivingModel(ModelConfig(input_width=width, input_height=height))
+def windows_per_s(width: int, height: int, steps: int, batch: int = 16, n: int = 8, roi_stage: int = 0) -> float:
+    model = DrivingModel(ModelConfig(input_width=width, input_height=height, roi_stage=roi_stage))
     opt = torch.optim.Adam(model.parameters(), lr=5e-4)
     frames = torch.randn(batch, 3, 3, height, width)  # [B, T, 3, H, W]
     masks = torch.ones(batch, 3, 1, height, width)  # [B, T, 1, H, W]
@@ -42,8 +43,10 @@ def main() -> None:
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     for s in args.sizes:
-        w, h = (int(v) for v in s.split("x"))
-        print(f"{w}x{h}: {windows_per_s(w, h, args.steps):.1f} windows/s", flush=True)
+        size, _, roi = s.partition(":roi")
+        w, h = (int(v) for v in size.split("x"))
+        rate = windows_per_s(w, h, args.steps, roi_stage=int(roi or 0))
+        print(f"{s}: {rate:.1f} windows/s", flush=True)
 
 
 if __name__ == "__main__":
