@@ -29,6 +29,18 @@ fn bad_values_and_unknown_fields_are_refused_by_name() {
     let err = SimConfig::from_toml("[appearance.vehicle_colours]\nmauve = 1.0\n")
         .expect_err("unknown colour");
     assert!(format!("{err:#}").contains("mauve"), "{err:#}");
+    let err = SimConfig::from_toml("[variants]\nyielding_car = 1.5\n").expect_err("a share > 1");
+    assert!(
+        format!("{err:#}").contains("variants.yielding_car"),
+        "{err:#}"
+    );
+    let none = "[variants]\npedestrian_waiting = 0.0\npedestrian_behind_van = 0.0\n\
+                pedestrian_crossing = 0.0\npedestrian_chain = 0.0\n";
+    let err = SimConfig::from_toml(none).expect_err("no pedestrian variant left");
+    assert!(
+        format!("{err:#}").contains("variants.pedestrian_"),
+        "{err:#}"
+    );
 }
 
 #[test]
