@@ -187,6 +187,7 @@ def write_card(model: DrivingModel, files: dict[str, Path], name: str, config: d
             "clips_used": data.get("clips"),
         },
         "training_command": (config or {}).get("command"),
+        "training": _card_training(config, metrics),
         "trained_with_intervention": (config or {}).get("intervention"),
         "metrics": _card_metrics(metrics),
         "parity": parity_report,
@@ -194,6 +195,23 @@ def write_card(model: DrivingModel, files: dict[str, Path], name: str, config: d
     path = files["monolithic"].with_name(f"{name}.card.json")
     path.write_text(json.dumps(card, indent=2) + "\n")
     return path
+
+
+def _card_training(config: dict | None, metrics: dict | None) -> dict:
+    """The budget a card's numbers were bought with: scheme, seed, epochs, wall time, hardware."""
+    tc = (config or {}).get("training", {})
+    m = metrics or {}
+    return {
+        "scheme": tc.get("scheme"),
+        "seed": tc.get("seed"),
+        "epochs_planned": tc.get("epochs"),
+        "epochs_completed": m.get("epochs"),
+        "stopped_early_by_max_minutes": m.get("stopped_early"),
+        "train_seconds": m.get("train_seconds"),
+        "batch_size": tc.get("batch_size"),
+        "device": (config or {}).get("device"),
+        "hardware": (config or {}).get("hardware"),
+    }
 
 
 def _card_metrics(metrics: dict | None) -> dict:

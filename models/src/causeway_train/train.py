@@ -98,6 +98,24 @@ class JsonlLog:
         self.file.flush()
 
 
+def hardware(device) -> str:
+    """What the run trained on, for the model card: the GPU's name, else the CPU's."""
+    import os
+    import platform
+
+    if str(device).startswith("cuda"):
+        return f"{torch.cuda.get_device_name(device)} (cuda)"
+    cpu = platform.processor() or platform.machine()
+    try:  # the model name, where Linux says it
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} logical CPUs"
+
+
 def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
     if tc.threads:
         torch.set_num_threads(tc.threads)
@@ -148,6 +166,7 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
         "parameters": parameter_count(model),
         "command": " ".join(argv if argv is not None else sys.argv),
         "device": str(device),
+        "hardware": hardware(device),
         "torch": torch.__version__,
         "threads": torch.get_num_threads(),
     }
