@@ -88,3 +88,11 @@ def test_training_is_deterministic_for_a_seed(tiny_dataset, tmp_path):
     (loss_a, w_a), (loss_b, w_b) = runs
     assert loss_a == loss_b and len(loss_a) > 0
     assert w_a.keys() == w_b.keys() and all(torch.equal(w_a[k], w_b[k]) for k in w_a)
+
+
+def test_max_steps_stops_training_after_that_many_optimiser_steps(tiny_dataset, tmp_path):
+    run = tmp_path / "capped"
+    assert main(["train", "--data", str(tiny_dataset), "--out", str(run), "--epochs", "5", "--batch-size", "4",
+                 "--max-steps", "3", "--threads", "1", *TINY_FLAGS]) == 0
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["steps"] == 3 and metrics["stopped_early"] and metrics["epochs"] == 1

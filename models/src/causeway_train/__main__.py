@@ -36,6 +36,8 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--weight-decay", type=float, default=5e-4)
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--max-minutes", type=float, default=None, help="stop training after this wall time")
+    t.add_argument("--max-steps", type=int, default=None,
+                   help="stop training after this many optimiser steps (a budget that does not depend on the CPU's load)")
     t.add_argument("--limit-clips", type=int, default=None, help="use at most this many clips per split")
     t.add_argument("--class-weights", choices=["balanced", "none"], default="balanced")
     iv = t.add_mutually_exclusive_group()
@@ -93,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
                       "dropout", "blocks", "roi-stage"]}
         tc = TrainConfig(data=args.data, out=args.out, variant=args.variant, epochs=args.epochs,
                          batch_size=args.batch_size, lr=args.lr, weight_decay=args.weight_decay, seed=args.seed,
-                         max_minutes=args.max_minutes, limit_clips=args.limit_clips,
+                         max_minutes=args.max_minutes, max_steps=args.max_steps, limit_clips=args.limit_clips,
                          class_weights=args.class_weights, intervention=args.intervention,
                          hole_rate=None if args.paper_algorithm or args.scheme == "paper" else args.hole_rate,
                          scheme="paper" if args.paper_algorithm else args.scheme,

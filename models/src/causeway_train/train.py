@@ -4,7 +4,8 @@ A run directory holds: `config.json` (variant, model config, training settings, 
 the command), `log.jsonl` (one JSON object per logged step and per epoch), `model.safetensors`
 (the weights after the latest epoch), `metrics.json` (the final validation numbers). Adam with
 the paper's learning rate 5e-4 and weight decay 5e-4, batch 16; the epoch count is the paper's
-10, cut short by `max_minutes` for CPU budgets.
+10, cut short by `max_minutes` for CPU budgets, or by `max_steps` (the same number of optimiser
+steps for every run of a comparison, whatever else shares the CPU).
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ class TrainConfig:
     weight_decay: float = 5e-4
     seed: int = 0
     max_minutes: float | None = None
+    max_steps: int | None = None
     limit_clips: int | None = None  # per split, for quick runs
     class_weights: str = "balanced"  # or "none"
     intervention: bool | None = None  # None: the variant's
@@ -209,7 +211,7 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
                 log.write(kind="step", step=step, epoch=epoch, loss=running / running_n,
                           train_accuracy=running_ok / running_n, elapsed_s=round(elapsed, 2))
                 bar.set_postfix(loss=f"{running / running_n:.3f}", acc=f"{running_ok / running_n:.2f}")
-            if deadline and time.time() > deadline:
+            if (deadline and time.time() > deadline) or (tc.max_steps and step >= tc.max_steps):
                 stopped_early = True
                 break
         train_seconds += time.time() - t_epoch
