@@ -3,6 +3,7 @@
 
 Usage:
   python models/scripts/make_results.py --reference REF.test.eval.json --compare DIR [--out models/RESULTS.md]
+      [--reference-label TEXT] [--notes NOTES.md]
 DIR is the output of models/scripts/compare_schemes.sh: DIR/<scheme>/{config,metrics}.json,
 DIR/<scheme>.test.eval.json, DIR/<scheme>.val.eval.json (val is used for one thing only: naming
 the scheme one would pick without looking at test), DIR/<scheme>.time (GNU time -v).
@@ -23,7 +24,8 @@ PAPER_SCENARIOS = SCENARIOS[:4]
 NAMES = {"paper": "Algorithm 1 as written (`--scheme paper`)",
          "balanced": "v1 balanced holes (`--scheme balanced`)",
          "matched": "leak-free matched holes (`--scheme matched`)",
-         "counterfactual": "counterfactual-supervised (`--scheme counterfactual`)"}
+         "counterfactual": "counterfactual-supervised (`--scheme counterfactual`)",
+         "cf_roi1": "counterfactual-supervised, object branch on backbone stage 1 (`--roi-stage 1`)"}
 
 # The paper, Table 2 (mAcc, %, per scenario CV / CP / PV / C) and Table 3 (mAcc, %).
 PAPER_TABLE2 = {
@@ -98,17 +100,30 @@ def contrast_table(rows: list[tuple[str, dict]]) -> list[str]:
     return out
 
 
+def data_line(cfg: dict | None) -> str:
+    if not cfg:
+        return "**Data.** (no compared runs)"
+    d = cfg["data"]
+    gen = d.get("generator") or {}
+    return (f"**Data.** `causeway simulate --out DATA --clips {d['clips_in_manifest']} --seed {gen.get('seed')}` "
+            f"(`{gen.get('name')} {gen.get('version')}`): {d['clips'].get('train')} train / {d['clips'].get('val')} "
+            f"val clips ({d['train_windows']} training windows), the rest test; frames {d['image'][0]}×{d['image'][1]} "
+            f"at {d['fps']:g} fps.")
+
+
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--reference", required=True, help="test eval JSON of the shipped model (evaluate --onnx)")
     p.add_argument("--compare", required=True, help="compare_schemes.sh output directory")
     p.add_argument("--out", default="models/RESULTS.md")
     p.add_argument("--notes", default=None, help="a markdown file of reading notes, inserted after the tables")
+    p.add_argument("--reference-label", default="shipped `causeway-synth-v1`",
+                   help="how the tables name the reference model")
     args = p.parse_args()
     cmp_dir = Path(args.compare)
     ref = json.loads(Path(args.reference).read_text())
     assert ref["split"] == "test", "RESULTS.md is made from the test split only"
-    schemes = [s for s in ("paper", "balanced", "matched", "counterfactual") if (cmp_dir / f"{s}.test.eval.json").exists()]
+    schemes = [s for s in NAMES if (cmp_dir / f"{s}.test.eval.json").exists()]
     evals, vals, configs, metrics = {}, {}, {}, {}
     for s in schemes:
         evals[s] = json.loads((cmp_dir / f"{s}.test.eval.json").read_text())
@@ -116,7 +131,7 @@ def main() -> None:
         vals[s] = json.loads((cmp_dir / f"{s}.val.eval.json").read_text())
         configs[s] = json.loads((cmp_dir / s / "config.json").read_text())
         metrics[s] = json.loads((cmp_dir / s / "metrics.json").read_text())
-    rows = [("shipped `causeway-synth-v1` (v1 balanced, 10 epochs × 486 clips)", ref)] + \
+    rows = [(args.reference_label, ref)] + \
            [(NAMES[s], evals[s]) for s in schemes]
 
     def val_score(s: str) -> float:  # mean mAcc over the paper's four scenarios, on val
@@ -130,12 +145,12 @@ def main() -> None:
              "(`python -m causeway_train evaluate --split test --json`; the shipped model through "
              "`--onnx models/causeway-synth-v1.onnx`, the same Python preprocessing, samples and interventions). "
              "Do not edit by hand; regenerate with `python models/scripts/make_results.py --reference "
-             "models/results/shipped.test.eval.json --compare models/results --notes models/results-notes.md` "
-             "(the evaluation JSONs, run configs and metrics are committed under `models/results/`; the shipped "
+             f"{args.reference} --compare {args.compare}"
+             + (f" --notes {args.notes}" if args.notes else "") + "` "
+             f"(the evaluation JSONs, run configs and metrics are committed under `{args.compare}`; the reference "
              "model's test evaluation was made with `python -m causeway_train evaluate --onnx "
-             "models/causeway-synth-v1.onnx --data bench --split test --json …`).", "",
-             "**Data.** `causeway simulate --out bench --clips 700 --seed 7` with the simulator of this branch "
-             "(today's benchmark, v1): 486 train / 107 val / 107 test clips, 12 frames at 3 fps, 320×180.", "",
+             "models/causeway-synth-v1.onnx --data DATA --split test --json …`).", "",
+             data_line(any_cfg), "",
              "**Metrics** (one definition with `causeway evaluate`: [docs/metrics.md](../docs/metrics.md); "
              "`models/tests/test_metrics_parity.py` checks Python against Rust on stored results). A sample is a "
              "`stop` window whose last frame is in the labelled window and shows a ground-truth risk object. "
@@ -148,15 +163,17 @@ def main() -> None:
              "mask only. A model that sees the cause has ΔP(go) risk ≫ non-risk ≈ background ≈ 0.", ""]
     if schemes:
         tr = any_cfg["training"]
+        clips = "all" if tr["limit_clips"] is None else f"the first {tr['limit_clips']}"
+        budget = (f"{tr['max_steps']} optimiser steps" if tr.get("max_steps") else f"{tr['epochs']} epochs"
+                  + (f" or {tr['max_minutes']:g} min" if tr.get("max_minutes") else ""))
         lines += ["## Same-budget comparison of the training-time intervention schemes", "",
-                  f"Variant `partial_cnn_object`, every scheme trained alike: the first {tr['limit_clips']} training "
-                  f"clips ({any_cfg['data']['train_windows']} windows), {tr['epochs']} epochs, batch {tr['batch_size']}, "
+                  f"Variant `partial_cnn_object`, every run trained alike: {clips} training "
+                  f"clips ({any_cfg['data']['train_windows']} windows), {budget}, batch {tr['batch_size']}, "
                   f"Adam lr {tr['lr']}, seed {tr['seed']}, input {any_cfg['model']['input_width']}×"
                   f"{any_cfg['model']['input_height']}, `--hole-rate {rate}` (the paper scheme has none), "
                   f"{any_cfg['threads']} torch threads on a 2-core CPU shared with Rust builds "
-                  f"(`models/scripts/compare_schemes.sh bench OUT --epochs {tr['epochs']} --limit-clips "
-                  f"{tr['limit_clips']} --seed {tr['seed']}`). The shipped model had a larger budget "
-                  "(10 epochs on all 486 clips), so it is a reference, not a same-budget row.", "",
+                  f"(`{any_cfg['command']}`, one run per row). The reference model "
+                  "was trained elsewhere (its card says how), so it is a reference, not a same-budget row.", "",
                   "| scheme | epochs | steps | training s | windows/s | wall s (with evaluation per epoch) |",
                   "| --- | --- | --- | --- | --- | --- |"]
         for s in schemes:
