@@ -58,12 +58,14 @@ def test_the_fixture_holds_stop_windows_the_old_python_rule_counted(fixture):
 
 
 def test_python_preprocessing_gives_the_rust_engines_scores_on_real_frames(fixture):
-    """The same graph fed by Python's preprocessing (PIL JPEG decode, bilinear resize; the
+    """The same graph fed by Python's preprocessing (PIL JPEG decode, PIL bilinear resize; the
     training and evaluation path) and by the Rust engine (`causeway infer`, stored in
-    results.json) on clip-00544's real frames (kept in the fixture): the decoders and resizers
-    differ, so the numbers are not bit-identical. Measured when the fixture was made: max
-    |ΔP(go)| 0.056, mean 0.0025 over the ten clips, the same top-1 in all 85 windows with two or
-    more objects. This pins those bounds for the one clip whose frames are kept."""
+    engine_clip-00544.json: the fixture imported with only clip-00544 in its test split, then
+    `causeway infer --model models/causeway-synth-v1.onnx`) on clip-00544's real frames. The
+    engine resizes exactly as Pillow does (server/src/engine/resample.rs, tested bit-exact), so
+    the only difference left is the JPEG decoder (the `image` crate's against libjpeg-turbo:
+    ±1 on well under 1 % of the pixels). Measured: max |ΔP(go)| 0.0031, mean 0.0004 (with the
+    engine's old f32 triangle resize it was 0.054 and 0.0045 on this clip); the same top-1 in every window."""
     import numpy as np
     import torch
 
@@ -71,8 +73,10 @@ def test_python_preprocessing_gives_the_rust_engines_scores_on_real_frames(fixtu
     from causeway_train.evaluate import intervene
     from causeway_train.onnx_model import OnnxModel
 
-    clips, results, _ = fixture
+    clips, _, _ = fixture
     clip = [c for c in clips if c.id == "clip-00544"]
+    stored = json.loads((FIXTURE / "engine_clip-00544.json").read_text())
+    engine = {w["end_frame"]: {int(k): v for k, v in w["scores"].items()} for w in stored["windows"]}
     ds = read_dataset(FIXTURE, splits=("test",))
     model = OnnxModel(Path(__file__).parents[1] / "causeway-synth-v1.onnx")
     ws = WindowSet(clip, cache_frames(clip, 160, 96, ds.manifest, "decode"), ds.manifest, 3, 160, 96)
@@ -80,10 +84,11 @@ def test_python_preprocessing_gives_the_rust_engines_scores_on_real_frames(fixtu
     for i, w in enumerate(ws.windows):
         n = len(w.track_ids)
         p = intervene(model, ws, i, torch.device("cpu"), [([k], [k]) for k in range(n)], [])
-        rust = results[(clip[0].id, w.end)]
+        rust = engine[w.end]
         assert set(rust) == set(w.track_ids)  # the same candidate objects
         diffs += [abs(float(p[k]) - rust[t]) for k, t in enumerate(w.track_ids)]
         if n > 1:
             top_rust = max(sorted(rust), key=lambda t: rust[t])
             assert w.track_ids[int(np.argmax(p))] == top_rust, w.end
-    assert max(diffs) <= 0.08 and float(np.mean(diffs)) <= 0.01, (max(diffs), float(np.mean(diffs)))
+    print(f"max |dP(go)| {max(diffs):.4f}, mean {float(np.mean(diffs)):.5f}")
+    assert max(diffs) <= 0.01 and float(np.mean(diffs)) <= 0.002, (max(diffs), float(np.mean(diffs)))

@@ -54,11 +54,13 @@ impl Default for EngineOptions {
     }
 }
 
-/// The engine version stored with every result (provenance).
+/// The engine version stored with every result (provenance). `resize pillow` marks results
+/// whose frames were resized exactly as Pillow does ([`super::resample`]); rows without it
+/// came from the earlier f32 triangle resize (P(go) within about 0.05 of today's).
 pub const ENGINE_VERSION: &str = concat!(
     "causeway ",
     env!("CARGO_PKG_VERSION"),
-    " ort 2.0.0-rc.15 onnxruntime 1.31.1"
+    " ort 2.0.0-rc.15 onnxruntime 1.31.1 resize pillow"
 );
 
 #[derive(Debug)]

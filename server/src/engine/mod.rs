@@ -23,6 +23,7 @@ pub mod error;
 mod inputs;
 pub mod model;
 pub mod preprocess;
+pub mod resample;
 pub mod runtime;
 mod timeline;
 pub mod worker;

@@ -1,5 +1,6 @@
 //! Turning a dataset clip into model input, once per clip: every frame decoded, resized to
-//! the card's input size (bilinear: `image`'s Triangle filter, as the contract says) and
+//! the card's input size (bilinear exactly as Pillow, the training pipeline's resizer:
+//! [`super::resample`]) and
 //! normalised into a planar `3×H×W` buffer; every track box scaled from the dataset's image
 //! size to the input size. Windows and interventions then only copy and mask these buffers.
 
@@ -7,7 +8,6 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use causeway_core::{Clip, ImageSize, TrackId};
-use image::imageops::{self, FilterType};
 
 use super::card::ModelCard;
 use super::error::{EngineError, Result};
@@ -95,7 +95,7 @@ impl PreparedClip {
                 });
             }
             let rgb = img.to_rgb8();
-            let resized = imageops::resize(&rgb, width, height, FilterType::Triangle);
+            let resized = super::resample::resize_like_pillow(&rgb, width, height);
             let plane = (width * height) as usize;
             let mut buffer = vec![0f32; 3 * plane];
             for (i, pixel) in resized.pixels().enumerate() {
