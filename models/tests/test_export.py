@@ -106,7 +106,7 @@ def test_the_card_records_the_training_budget_and_hardware(exported):
     card = json.loads(write_card(model, files, "tiny", config, metrics, None).read_text())
     assert card["training"] == {
         "scheme": "matched", "seed": 3, "epochs_planned": 10, "epochs_completed": 4,
-        "stopped_early_by_max_minutes": True, "train_seconds": 1799.5, "batch_size": 16,
+        "stopped_early": True, "train_seconds": 1799.5, "batch_size": 16,
         "device": "cpu", "hardware": "Some CPU, 2 logical CPUs"}
 
 

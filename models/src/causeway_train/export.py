@@ -206,7 +206,7 @@ def _card_training(config: dict | None, metrics: dict | None) -> dict:
         "seed": tc.get("seed"),
         "epochs_planned": tc.get("epochs"),
         "epochs_completed": m.get("epochs"),
-        "stopped_early_by_max_minutes": m.get("stopped_early"),
+        "stopped_early": m.get("stopped_early"),  # by --max-minutes or --max-steps
         "train_seconds": m.get("train_seconds"),
         "batch_size": tc.get("batch_size"),
         "device": (config or {}).get("device"),
