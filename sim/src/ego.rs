@@ -265,6 +265,7 @@ pub fn simulate(
     let mut out = Vec::with_capacity(steps);
     let mut hidden_by = Vec::new();
     let widths: Vec<f64> = agents.iter().map(|a| a.width).collect();
+    let any_watcher = agents.iter().any(|a| a.reaction.watches().is_some());
 
     for k in 0..steps {
         let t = k as f64 * dt;
@@ -577,12 +578,17 @@ pub fn simulate(
         d += d_dot * dt;
         v = new_v;
         // What a reactive agent sees of the others: their poses at this step (the ones
-        // it watches are scripted, so the order of integration does not matter).
-        let others: Vec<Option<Pose>> = poses
-            .iter()
-            .zip(removed)
-            .map(|(q, gone)| (!gone).then_some(*q))
-            .collect();
+        // it watches are scripted, so the order of integration does not matter). Built only
+        // when some agent watches another: this loop runs for every counterfactual.
+        let others: Vec<Option<Pose>> = if any_watcher {
+            poses
+                .iter()
+                .zip(removed)
+                .map(|(q, gone)| (!gone).then_some(*q))
+                .collect()
+        } else {
+            Vec::new()
+        };
         for (i, (a, r)) in agents.iter().zip(reactive.iter_mut()).enumerate() {
             if let Some(state) = r
                 && state.step(a, x, v, t + dt, dt, &others, &widths)

@@ -66,46 +66,57 @@ fn clip8(acc: i32) -> u8 {
     (acc >> PRECISION_BITS).clamp(0, 255) as u8
 }
 
+/// One of Pillow's passes: resamples `src` along x (`horizontal`) or y with `c`, rounding
+/// each output to 8 bits.
+fn pass(src: &RgbImage, c: &Coefficients, horizontal: bool) -> RgbImage {
+    let (w, h) = src.dimensions();
+    let n = c.first.len() as u32;
+    let (across, mut out) = if horizontal {
+        (h, RgbImage::new(n, h))
+    } else {
+        (w, RgbImage::new(w, n))
+    };
+    for (o, (first, weights)) in c.first.iter().zip(&c.weights).enumerate() {
+        for a in 0..across {
+            let mut acc = [1i32 << (PRECISION_BITS - 1); 3];
+            for (i, weight) in weights.iter().enumerate() {
+                let along = (first + i) as u32;
+                let p = if horizontal {
+                    src.get_pixel(along, a)
+                } else {
+                    src.get_pixel(a, along)
+                };
+                for ch in 0..3 {
+                    acc[ch] += i32::from(p[ch]) * weight;
+                }
+            }
+            let (x, y) = if horizontal {
+                (o as u32, a)
+            } else {
+                (a, o as u32)
+            };
+            out.put_pixel(x, y, image::Rgb(acc.map(clip8)));
+        }
+    }
+    out
+}
+
 /// Resizes `src` to `width`×`height` exactly as Pillow's `Image.resize(…, BILINEAR)` does
 /// (no `box`, no `reducing_gap`): a horizontal pass when the width changes, then a vertical
 /// pass when the height does, each rounding to 8 bits.
 pub fn resize_like_pillow(src: &RgbImage, width: u32, height: u32) -> RgbImage {
     let (w0, h0) = src.dimensions();
     let horizontal = if width != w0 {
-        let c = coefficients(w0 as usize, width as usize);
-        let mut out = RgbImage::new(width, h0);
-        for y in 0..h0 {
-            for (xx, (x0, ws)) in c.first.iter().zip(&c.weights).enumerate() {
-                let mut acc = [1i32 << (PRECISION_BITS - 1); 3];
-                for (i, w) in ws.iter().enumerate() {
-                    let p = src.get_pixel((x0 + i) as u32, y);
-                    for ch in 0..3 {
-                        acc[ch] += i32::from(p[ch]) * w;
-                    }
-                }
-                out.put_pixel(xx as u32, y, image::Rgb(acc.map(clip8)));
-            }
-        }
-        out
+        pass(src, &coefficients(w0 as usize, width as usize), true)
     } else {
         src.clone()
     };
     if height == h0 {
         return horizontal;
     }
-    let c = coefficients(h0 as usize, height as usize);
-    let mut out = RgbImage::new(width, height);
-    for (yy, (y0, ws)) in c.first.iter().zip(&c.weights).enumerate() {
-        for x in 0..width {
-            let mut acc = [1i32 << (PRECISION_BITS - 1); 3];
-            for (i, w) in ws.iter().enumerate() {
-                let p = horizontal.get_pixel(x, (y0 + i) as u32);
-                for ch in 0..3 {
-                    acc[ch] += i32::from(p[ch]) * w;
-                }
-            }
-            out.put_pixel(x, yy as u32, image::Rgb(acc.map(clip8)));
-        }
-    }
-    out
+    pass(
+        &horizontal,
+        &coefficients(h0 as usize, height as usize),
+        false,
+    )
 }

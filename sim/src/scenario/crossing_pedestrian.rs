@@ -103,8 +103,9 @@ pub(crate) fn kerb_waiter(b: &mut Builder, cw: Crosswalk, from_right: bool, role
     idx
 }
 
-/// A lead car starting at `x0` that drives at `speed` and stops for walker `walker`.
-fn lead_stopping_for(b: &mut Builder, walker: usize, x0: f64, speed: f64) -> usize {
+/// A lead car `gap` metres ahead of the ego's front that drives at `speed` and stops for
+/// walker `walker`.
+fn lead_stopping_for(b: &mut Builder, walker: usize, gap: f64, speed: f64) -> usize {
     let lead = b.add_vehicle(
         Kind::Car,
         Motion::stationary(0.0, 0.0, 0.0),
@@ -112,6 +113,7 @@ fn lead_stopping_for(b: &mut Builder, walker: usize, x0: f64, speed: f64) -> usi
     );
     let lane_y = b.road.ego_lane_y();
     let y = lane_y + b.uniform(-0.15, 0.15);
+    let x0 = EGO_FRONT + gap + b.agents[lead].length / 2.0;
     b.agents[lead].trajectory = Motion::constant(x0, y, 0.0, speed).sample(b.dt, b.steps);
     b.agents[lead].reaction = Reaction::StopForWalker {
         speed,
@@ -238,12 +240,7 @@ fn chain(b: &mut Builder) {
         Some(false),
         Role::Cause,
     );
-    let lead = lead_stopping_for(b, walker, x0, speed);
-    // Place the lead exactly `gap` ahead now that its length is known.
-    let l = b.agents[lead].length;
-    let start = b.agents[lead].trajectory.at(0);
-    let x = EGO_FRONT + gap + l / 2.0;
-    b.agents[lead].trajectory = Motion::constant(x, start.y, 0.0, speed).sample(b.dt, b.steps);
+    lead_stopping_for(b, walker, gap, speed);
     b.intent = Intent::Object(walker);
     bystanders(b, cw);
 }
