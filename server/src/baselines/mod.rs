@@ -2,6 +2,8 @@
 //! the same [`WindowResult`] as the intervention model so that one evaluation serves all.
 //!
 //! - [`random`]: a reproducible coin per track, the floor every method must beat.
+//! - [`largest`]: the largest box in the last frame is the risk object — boxes only, no
+//!   simulator state: the size shortcut a dash-cam benchmark must not reward.
 //! - [`range`]: the nearest object is the risk object.
 //! - [`position`]: a rule of thumb on category and position (a pedestrian on the roadway,
 //!   else a crossing vehicle, else the car in the lane) — the shortcut a benchmark must not
@@ -23,11 +25,13 @@
 
 use causeway_core::{Clip, Frame, Track, TrackId, TrackScore, WindowRef, WindowResult};
 
+pub mod largest;
 pub mod position;
 pub mod random;
 pub mod range;
 pub mod ttc;
 
+pub use largest::largest;
 pub use position::{PositionParams, position, position_with};
 pub use random::{random, random_seeded};
 pub use range::range;

@@ -47,6 +47,11 @@ pub const BASELINES: &[Baseline] = &[
         oracle_state: false,
     },
     Baseline {
+        name: "largest",
+        run: crate::baselines::largest,
+        oracle_state: false,
+    },
+    Baseline {
         name: "range",
         run: crate::baselines::range,
         oracle_state: true,
