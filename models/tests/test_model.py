@@ -24,11 +24,16 @@ def inputs(b: int, n: int, seed: int = 0, t: int = 3, h: int = 32, w: int = 64):
     return torch.randn(b, t, 3, h, w, generator=g), masks, boxes, torch.ones(b, n)
 
 
-@pytest.mark.parametrize("name", sorted(VARIANTS))
+# Every variant as the paper has it, with the object branch on a finer stage, and (for the
+# variants that have an object branch, which box geometry belongs to) with box geometry.
+SHAPES = [(name, 0, 0) for name in sorted(VARIANTS)] + [(name, 1, 0) for name in sorted(VARIANTS)] + [
+    (name, 0, 6) for name in sorted(VARIANTS) if VARIANTS[name].model.get("use_objects", True)]
+
+
+@pytest.mark.parametrize("name,roi_stage,geometry", SHAPES)
 @pytest.mark.parametrize("n", [0, 1, 7])
-@pytest.mark.parametrize("roi_stage", [0, 1])
-def test_every_variant_runs_forward_and_backward_and_every_parameter_gets_a_gradient(name, n, roi_stage):
-    model = tiny_model(name, dropout=0.0, roi_stage=roi_stage).train()
+def test_every_variant_runs_forward_and_backward_and_every_parameter_gets_a_gradient(name, n, roi_stage, geometry):
+    model = tiny_model(name, dropout=0.0, roi_stage=roi_stage, geometry=geometry).train()
     out = model(*inputs(3, n))
     logits = logits_of(out)
     assert logits.shape == (3, 2) and torch.isfinite(logits).all()
@@ -40,7 +45,7 @@ def test_every_variant_runs_forward_and_backward_and_every_parameter_gets_a_grad
         assert torch.isfinite(p.grad).all(), f"{pname} has a non-finite gradient"
         # With objects present every weight takes part; with none, the object branch may not.
         if n >= 2 or not (pname.startswith("decoder.obj") or pname.startswith("decoder.roi")
-                          or pname.startswith("decoder.att")):
+                          or pname.startswith("decoder.att") or pname.startswith("decoder.geometry")):
             assert p.grad.abs().sum() > 0, f"{pname} has an all-zero gradient"
 
 

@@ -58,7 +58,7 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--threads", type=int, default=None, help="torch CPU threads")
     for name, kind in [("input-width", int), ("input-height", int), ("frames", int), ("width", int),
                        ("hidden", int), ("roi-size", int), ("roi-channels", int), ("dropout", float),
-                       ("roi-stage", int)]:
+                       ("roi-stage", int), ("geometry", int)]:
         t.add_argument(f"--{name}", type=kind, default=None, help="model config override")
     t.add_argument("--blocks", type=_ints, default=None, help="model config override, e.g. 2,2,2")
 

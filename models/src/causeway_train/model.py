@@ -18,6 +18,8 @@ Shape symbols (used in every docstring and comment below):
     ego_features [B,T,C_last] -> ego LSTM -> h_e [B,E]
     boxes [B,T,N,4] (+1 always-invalid dummy) -> 1x1 conv of feature_map to D channels
       -> RoIAlign [B*T*(N+1),D,R,R] -> ReLU, flatten [.., D*R*R]
+      (+ with `geometry`: the box's place and size in the image [.., GEOMETRY] -> Linear+tanh
+         [.., geometry], concatenated)
       -> object LSTM, shared by all objects -> h_i [B,N+1,E]
     g = h_e (+) mean over valid i of h_i     (attention variant: attention-weighted sum)
     g -> FC 100-50-10 -> 2 logits, class order (go, stop)
@@ -82,6 +84,11 @@ class ModelConfig:
     # The backbone stage (1-based) whose map the object branch pools from; 0: the last stage
     # (the paper). The ego branch always averages the last stage.
     roi_stage: int = 0
+    # Model v2: each object's box geometry (`box_geometry` below, GEOMETRY numbers per frame)
+    # joins its RoI features before the object LSTM. RoIAlign features say what an object
+    # looks like, not where it is; "in my lane and near" is most of why an object stops the
+    # driver. 0: none (the paper, and the v1 models); else the width of its embedding.
+    geometry: int = 0
 
     def __post_init__(self) -> None:
         self.blocks = tuple(int(b) for b in self.blocks)
@@ -98,6 +105,11 @@ class ModelConfig:
             raise ValueError("model config: attention aggregates objects; it needs use_objects")
         if not 1 <= len(self.blocks) <= 4 or min(self.blocks) < 1:
             raise ValueError(f"model config: blocks {self.blocks} must be 1 to 4 stages of >= 1 block")
+        if self.geometry < 0 or (self.geometry and not self.use_objects):
+            raise ValueError(
+                f"model config: geometry {self.geometry} must be 0, or a positive embedding width "
+                "with use_objects"
+            )
         if not 0 <= self.roi_stage <= len(self.blocks):
             raise ValueError(
                 f"model config: roi_stage {self.roi_stage} must be 0 (the last stage) or a stage "
@@ -140,6 +152,18 @@ class ModelConfig:
         if unknown:
             raise ValueError(f"model config: unknown fields {sorted(unknown)}")
         return cls(**d)
+
+
+GEOMETRY = 6  # x1/W, y1/H, x2/W, y2/H, box width/W, box height/H
+
+
+def box_geometry(boxes: torch.Tensor, width: int, height: int) -> torch.Tensor:
+    """boxes [..., 4] (x1,y1,x2,y2 input pixels) -> [..., GEOMETRY], each in [0, 1] for a
+    box inside the image. Padding boxes (all zero) give all zeros."""
+    scale = boxes.new_tensor([width, height, width, height])
+    corners = boxes / scale  # [..., 4]
+    size = corners[..., 2:] - corners[..., :2]  # [..., 2]
+    return torch.cat([corners, size], dim=-1)
 
 
 class PartialConv2d(nn.Conv2d):
@@ -280,7 +304,11 @@ class Decoder(nn.Module):
         g_dim = e
         if cfg.use_objects:
             self.roi_reduce = nn.Conv2d(c, cfg.roi_channels, 1)
-            self.obj_lstm = nn.LSTM(cfg.roi_channels * cfg.roi_size**2, e, batch_first=True)
+            obj_in = cfg.roi_channels * cfg.roi_size**2
+            if cfg.geometry:
+                self.geometry = nn.Linear(GEOMETRY, cfg.geometry)
+                obj_in += cfg.geometry
+            self.obj_lstm = nn.LSTM(obj_in, e, batch_first=True)
             g_dim += e
             if cfg.aggregation == "attention":
                 self.att_obj = nn.Linear(e, e)
@@ -310,7 +338,12 @@ class Decoder(nn.Module):
         pooled = roi_align(self.roi_reduce(fmap), rois, output_size=cfg.roi_size,
                            spatial_scale=1.0 / cfg.feature_stride, sampling_ratio=2, aligned=True)
         reduced = F.relu(pooled)  # [B*T*N, D, R, R]
-        seq = reduced.reshape(b, t, n, -1).permute(0, 2, 1, 3).reshape(b * n, t, -1)
+        seq = reduced.reshape(b, t, n, -1)  # [B, T, N, D*R*R]
+        if cfg.geometry:
+            # tanh, not ReLU: a small embedding must not start (or die) all-zero.
+            where = torch.tanh(self.geometry(box_geometry(boxes, cfg.input_width, cfg.input_height)))
+            seq = torch.cat([seq, where], dim=3)  # [B, T, N, D*R*R + geometry]
+        seq = seq.permute(0, 2, 1, 3).reshape(b * n, t, -1)  # [B*N, T, ...]: one sequence per object
         out, _ = self.obj_lstm(seq)
         return out[:, -1].reshape(b, n, -1)
 
