@@ -227,7 +227,8 @@ CONTRAST_KEYS = ("factual", "d_risk", "d_nonrisk", "d_background", "d_risk_list_
 def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: bool = True,
                   seed: int = 0) -> tuple[dict, dict, list[dict]]:
     """Over the risk samples: (top-1 and Acc_θ per scenario, the causal contrast per scenario,
-    the per-window results). The causal contrast is the mean change of P(go) from the factual
+    the per-window results). `top1_list_only` is the top-1 when objects are dropped from the
+    object list only, the mask untouched: what the object branch alone decides. The causal contrast is the mean change of P(go) from the factual
     window when removing (mask and list) a risk object, a non-risk object, or nothing but a
     background hole drawn from the removal holes' own size/position distribution
     (`intervention.pool_decoy` over every object track of the samples); and for the risk object
@@ -235,7 +236,7 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
     a window lacking a kind (no non-risk object, no hole that fits) is left out of that mean."""
     samples = risk_samples(windows)
     pool = [windows.scaled_boxes(windows.windows[i]) for i in samples if windows.windows[i].track_ids]
-    hits, total, chance = defaultdict(int), defaultdict(int), defaultdict(float)
+    hits, hits_list, total, chance = defaultdict(int), defaultdict(int), defaultdict(int), defaultdict(float)
     sums: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     results: dict[tuple[str, int], dict[int, float]] = {}
     rows = []
@@ -248,15 +249,20 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
         rng = np.random.default_rng([seed, i])
         hole = pool_decoy(pool, windows.scaled_boxes(w), rng)
         risk_idx = [k for k in range(n) if w.track_ids[k] in risk]
-        removals = [([k], [k]) for k in range(n)] + [([], [k]) for k in risk_idx] + [([k], []) for k in risk_idx]
+        # [factual] + n full removals + n list-only removals + the risk objects' mask-only ones
+        removals = ([([k], [k]) for k in range(n)] + [([], [k]) for k in range(n)]
+                    + [([k], []) for k in risk_idx])
         p = intervene(model, windows, i, device, [([], [])] + removals, [hole] if hole is not None else [])
-        factual, full = float(p[0]), p[1: 1 + n]
-        list_only, mask_only = p[1 + n: 1 + n + len(risk_idx)], p[1 + n + len(risk_idx): 1 + n + 2 * len(risk_idx)]
+        factual, full, list_all = float(p[0]), p[1: 1 + n], p[1 + n: 1 + 2 * n]
+        list_only, mask_only = list_all[risk_idx], p[1 + 2 * n: 1 + 2 * n + len(risk_idx)]
         scores = {w.track_ids[k]: float(full[k]) for k in range(n)}
         results[(clip.id, w.end)] = scores
         rows.append({"clip": clip.id, "end_frame": w.end, "factual_p_go": factual, "scores": scores})
+        ok_list = 0
         if n:
             ok = int(w.track_ids[int(np.argmax(full))] in risk)
+            # The object branch alone: the pick when objects leave only the list (mask untouched).
+            ok_list = int(w.track_ids[int(np.argmax(list_all))] in risk)
             rand = len(risk_idx) / n
         nonrisk = [float(full[k]) - factual for k in range(n) if k not in risk_idx]
         values = {"factual": [factual],
@@ -267,13 +273,15 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
                   "d_risk_mask_only": [float(v) - factual for v in mask_only]}
         for key in (clip.scenario, "all"):
             hits[key] += ok
+            hits_list[key] += ok_list
             total[key] += 1
             chance[key] += rand
             for name, v in values.items():
                 if v:
                     sums[key][name].append(float(np.mean(v)))
     acc = acc_tally(windows.clips, results, windows.t)
-    risk_out = {k: {"top1": hits[k] / total[k], "random_top1": chance[k] / total[k], "windows": total[k],
+    risk_out = {k: {"top1": hits[k] / total[k], "top1_list_only": hits_list[k] / total[k],
+                    "random_top1": chance[k] / total[k], "windows": total[k],
                     "acc_50": acc[k]["acc_50"], "acc_75": acc[k]["acc_75"], "macc": acc[k]["macc"]}
                 for k in sorted(total)}
     contrast = {k: {**{name: (float(np.mean(sums[k][name])) if sums[k][name] else None) for name in CONTRAST_KEYS},
