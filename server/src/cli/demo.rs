@@ -61,6 +61,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "demo: reusing the simulated benchmark in {}",
             dataset.display()
         );
+        // Not regenerated automatically: the database may hold reviewers' labels on these
+        // clips, and re-importing changed clips would replace them. Say so instead.
+        if let Some(reason) = stale_benchmark(&dataset, args.clips, args.seed) {
+            eprintln!(
+                "demo: warning: {} is not today's default benchmark ({reason}); its numbers are not \
+                 comparable with the docs. Move it away (and export any labels first) to simulate it afresh.",
+                dataset.display()
+            );
+        }
     } else {
         eprintln!(
             "demo: simulating the default benchmark ({} clips, seed {}) into {}",
@@ -146,4 +155,60 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         queue: 8,
         threshold: causeway_core::metrics::DEFAULT_THRESHOLD,
     })
+}
+
+/// Why the data set in `dir` is not what `causeway simulate --clips CLIPS --seed SEED` with the
+/// default config would write today, or `None` when it is (or cannot be read: import reports that).
+fn stale_benchmark(dir: &std::path::Path, clips: usize, seed: u64) -> Option<String> {
+    let manifest = causeway_core::io::read_manifest(dir).ok()?;
+    let Some(generator) = &manifest.generator else {
+        return Some("it was not made by the simulator".into());
+    };
+    let version = causeway_sim::dataset::generator_version();
+    let made = manifest.splits.all().count();
+    if generator.name != "causeway-sim" || generator.version != version {
+        Some(format!(
+            "made by {} {}, today's simulator is causeway-sim {version}",
+            generator.name, generator.version
+        ))
+    } else if generator.seed != seed || made != clips {
+        Some(format!(
+            "{made} clips of seed {}, the default is {clips} of seed {seed}",
+            generator.seed
+        ))
+    } else if generator.config != causeway_sim::SimConfig::default().to_json() {
+        Some("its simulator config differs from today's default".into())
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use causeway_core::Scenario;
+    use causeway_sim::SimConfig;
+
+    fn write(dir: &std::path::Path, seed: u64, config: &SimConfig, clips: usize) {
+        let scenarios = vec![Scenario::Go; clips];
+        let manifest = causeway_sim::dataset::manifest(seed, config, &scenarios);
+        causeway_core::io::write_manifest(dir, &manifest).expect("write manifest");
+    }
+
+    #[test]
+    fn the_default_benchmark_is_not_reported_stale_and_any_other_is_with_the_reason() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        write(dir.path(), 7, &SimConfig::default(), 10);
+        assert_eq!(stale_benchmark(dir.path(), 10, 7), None);
+
+        let reason = stale_benchmark(dir.path(), 700, 7).expect("fewer clips is stale");
+        assert!(reason.contains("10 clips of seed 7"), "{reason}");
+        assert!(stale_benchmark(dir.path(), 10, 8).is_some());
+
+        let mut config = SimConfig::default();
+        config.clip.fps += 1.0;
+        write(dir.path(), 7, &config, 10);
+        let reason = stale_benchmark(dir.path(), 10, 7).expect("another config is stale");
+        assert!(reason.contains("config"), "{reason}");
+    }
 }
