@@ -96,3 +96,23 @@ def test_max_steps_stops_training_after_that_many_optimiser_steps(tiny_dataset, 
                  "--max-steps", "3", "--threads", "1", *TINY_FLAGS]) == 0
     metrics = json.loads((run / "metrics.json").read_text())
     assert metrics["steps"] == 3 and metrics["stopped_early"] and metrics["epochs"] == 1
+
+
+def test_every_model_flag_and_the_optimizer_reach_the_run_config(tiny_dataset, tmp_path):
+    """A flag that argparse accepts but `train` drops trains another model than the one asked
+    for (it happened: --geometry was parsed and not applied)."""
+    from causeway_train.__main__ import MODEL_OVERRIDES
+
+    run = tmp_path / "run"
+    values = {"input-width": "64", "input-height": "32", "frames": "2", "width": "8", "hidden": "12",
+              "roi-size": "4", "roi-channels": "5", "dropout": "0.25", "roi-stage": "0", "geometry": "6"}
+    assert set(values) == {name for name, _ in MODEL_OVERRIDES}
+    flags = [part for name, v in values.items() for part in (f"--{name}", v)]
+    assert main(["train", "--data", str(tiny_dataset), "--out", str(run), "--epochs", "1", "--max-steps", "1",
+                 "--batch-size", "4", "--blocks", "1,1,1", "--optimizer", "adamw", "--weight-decay", "0.01",
+                 *flags]) == 0
+    config = json.loads((run / "config.json").read_text())
+    for name, kind in MODEL_OVERRIDES:
+        assert config["model"][name.replace("-", "_")] == kind(values[name]), name
+    assert config["model"]["blocks"] == [1, 1, 1]
+    assert config["training"]["optimizer"] == "adamw" and config["training"]["weight_decay"] == 0.01

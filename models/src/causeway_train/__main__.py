@@ -22,6 +22,13 @@ def _ints(s: str) -> list[int]:
         raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {s!r}") from e
 
 
+# ModelConfig fields `train` takes as flags (besides --blocks): one list for the parser and for
+# what reaches the config, so a flag cannot be accepted and then dropped.
+MODEL_OVERRIDES = [("input-width", int), ("input-height", int), ("frames", int), ("width", int),
+                   ("hidden", int), ("roi-size", int), ("roi-channels", int), ("dropout", float),
+                   ("roi-stage", int), ("geometry", int)]
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m causeway_train", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -34,6 +41,8 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--batch-size", type=int, default=16)
     t.add_argument("--lr", type=float, default=5e-4)
     t.add_argument("--weight-decay", type=float, default=5e-4)
+    t.add_argument("--optimizer", choices=["adam", "adamw"], default="adam",
+                   help="adam: L2 weight decay, as the paper; adamw: decoupled decay (models/README.md)")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--max-minutes", type=float, default=None, help="stop training after this wall time")
     t.add_argument("--max-steps", type=int, default=None,
@@ -56,9 +65,7 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--device", default=None, help="cpu or cuda (default: cuda when present)")
     t.add_argument("--log-every", type=int, default=20)
     t.add_argument("--threads", type=int, default=None, help="torch CPU threads")
-    for name, kind in [("input-width", int), ("input-height", int), ("frames", int), ("width", int),
-                       ("hidden", int), ("roi-size", int), ("roi-channels", int), ("dropout", float),
-                       ("roi-stage", int), ("geometry", int)]:
+    for name, kind in MODEL_OVERRIDES:
         t.add_argument(f"--{name}", type=kind, default=None, help="model config override")
     t.add_argument("--blocks", type=_ints, default=None, help="model config override, e.g. 2,2,2")
 
@@ -90,11 +97,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "train":
         from .train import TrainConfig, train
 
-        overrides = {k.replace("-", "_"): getattr(args, k.replace("-", "_")) for k in
-                     ["input-width", "input-height", "frames", "width", "hidden", "roi-size", "roi-channels",
-                      "dropout", "blocks", "roi-stage"]}
+        overrides = {k.replace("-", "_"): getattr(args, k.replace("-", "_"))
+                     for k in [name for name, _ in MODEL_OVERRIDES] + ["blocks"]}
         tc = TrainConfig(data=args.data, out=args.out, variant=args.variant, epochs=args.epochs,
-                         batch_size=args.batch_size, lr=args.lr, weight_decay=args.weight_decay, seed=args.seed,
+                         batch_size=args.batch_size, lr=args.lr, weight_decay=args.weight_decay,
+                         optimizer=args.optimizer, seed=args.seed,
                          max_minutes=args.max_minutes, max_steps=args.max_steps, limit_clips=args.limit_clips,
                          class_weights=args.class_weights, intervention=args.intervention,
                          hole_rate=None if args.paper_algorithm or args.scheme == "paper" else args.hole_rate,

@@ -203,6 +203,11 @@ def _card_training(config: dict | None, metrics: dict | None) -> dict:
     m = metrics or {}
     return {
         "scheme": tc.get("scheme"),
+        "optimizer": tc.get("optimizer", "adam"),  # runs before the choice existed used Adam
+        "lr": tc.get("lr"),
+        "weight_decay": tc.get("weight_decay"),
+        "steps": m.get("steps"),
+        "threads": (config or {}).get("threads"),
         "seed": tc.get("seed"),
         "epochs_planned": tc.get("epochs"),
         "epochs_completed": m.get("epochs"),

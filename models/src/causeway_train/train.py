@@ -3,7 +3,7 @@
 A run directory holds: `config.json` (variant, model config, training settings, data set,
 the command), `log.jsonl` (one JSON object per logged step and per epoch), `model.safetensors`
 (the weights after the latest epoch), `metrics.json` (the final validation numbers). Adam with
-the paper's learning rate 5e-4 and weight decay 5e-4, batch 16; the epoch count is the paper's
+the paper's learning rate 5e-4 and weight decay 5e-4 (or AdamW, `optimizer`), batch 16; the epoch count is the paper's
 10, cut short by `max_minutes` for CPU budgets, or by `max_steps` (the same number of optimiser
 steps for every run of a comparison, whatever else shares the CPU).
 """
@@ -39,6 +39,13 @@ class TrainConfig:
     batch_size: int = 16
     lr: float = 5e-4
     weight_decay: float = 5e-4
+    # "adam": Adam with the weight decay added to the gradient (L2), as the paper trains;
+    # "adamw": decay decoupled from the gradient (Loshchilov & Hutter). Why the choice matters
+    # here: on a loss plateau the data gradient is tiny, Adam normalises the L2 term to a full
+    # step, and weights shrink by ~lr per step whatever their size; measured on benchmark v2,
+    # the counterfactual scheme's conv weights lost 55-78 % of their norm in its first epoch
+    # (balanced holes: 0-35 %) and it never left the plateau.
+    optimizer: str = "adam"
     seed: int = 0
     max_minutes: float | None = None
     max_steps: int | None = None
@@ -175,7 +182,10 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
     (out / "config.json").write_text(json.dumps(config, indent=2) + "\n")
     log = JsonlLog(out / "log.jsonl")
 
-    optimiser = torch.optim.Adam(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
+    if tc.optimizer not in ("adam", "adamw"):
+        raise ValueError(f"unknown optimizer {tc.optimizer!r}; one of adam, adamw")
+    opt_class = torch.optim.AdamW if tc.optimizer == "adamw" else torch.optim.Adam
+    optimiser = opt_class(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
     loader_gen = torch.Generator().manual_seed(tc.seed)
     loader = DataLoader(train_set, batch_size=tc.batch_size, shuffle=True, collate_fn=collate,
                         generator=loader_gen, num_workers=0, drop_last=len(train_set) > tc.batch_size)
