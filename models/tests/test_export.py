@@ -104,16 +104,23 @@ def test_the_card_records_the_training_budget_and_hardware(exported):
     model, files = exported["partial_cnn_object"]
     config = {"variant": "partial_cnn_object", "data": {"fps": 3.0}, "device": "cpu",
               "hardware": "Some CPU, 2 logical CPUs",
-              "training": {"scheme": "matched", "seed": 3, "epochs": 10, "batch_size": 16}}
-    metrics = {"epochs": 4, "stopped_early": True, "train_seconds": 1799.5}
+              "threads": 1,
+              "training": {"scheme": "matched", "seed": 3, "epochs": 10, "batch_size": 16, "optimizer": "adamw",
+                           "lr": 5e-4, "weight_decay": 0.01}}
+    metrics = {"epochs": 4, "steps": 3000, "stopped_early": True, "train_seconds": 1799.5}
     card = json.loads(write_card(model, files, "tiny", config, metrics, None).read_text())
     assert card["training"] == {
-        "scheme": "matched", "seed": 3, "epochs_planned": 10, "epochs_completed": 4,
+        "scheme": "matched", "optimizer": "adamw", "lr": 5e-4, "weight_decay": 0.01, "steps": 3000, "threads": 1,
+        "seed": 3, "epochs_planned": 10, "epochs_completed": 4,
         "stopped_early": True, "train_seconds": 1799.5, "batch_size": 16,
         "device": "cpu", "hardware": "Some CPU, 2 logical CPUs"}
+    # A run from before the optimizer choice trained with Adam, and its card says so.
+    del config["training"]["optimizer"]
+    card = json.loads(write_card(model, files, "tiny", config, metrics, None).read_text())
+    assert card["training"]["optimizer"] == "adam"
 
 
-@pytest.mark.parametrize("name", ["causeway-synth-v1", "causeway-synth-v1-attention"])
+@pytest.mark.parametrize("name", ["causeway-synth-v2", "causeway-synth-v1-attention"])
 def test_the_shipped_model_matches_its_card_and_the_contract(name):
     card = json.loads((MODELS_DIR / f"{name}.card.json").read_text())
     for role, g in card["graphs"].items():

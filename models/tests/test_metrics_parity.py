@@ -60,11 +60,13 @@ def test_the_fixture_holds_stop_windows_the_old_python_rule_counted(fixture):
 def test_python_preprocessing_gives_the_rust_engines_scores_on_real_frames(fixture):
     """The same graph fed by Python's preprocessing (PIL JPEG decode, PIL bilinear resize; the
     training and evaluation path) and by the Rust engine (`causeway infer`, stored in
-    engine_clip-00544.json: the fixture imported with only clip-00544 in its test split, then
-    `causeway infer --model models/causeway-synth-v1.onnx`) on clip-00544's real frames. The
+    engine_clip-00544.json, made by `models/scripts/make_engine_fixture.py`: the fixture imported
+    with only clip-00544 in its test split, then `causeway infer --model
+    models/causeway-synth-v2.onnx`) on clip-00544's real frames. The
     engine resizes exactly as Pillow does (server/src/engine/resample.rs, tested bit-exact), so
     the only difference left is the JPEG decoder (the `image` crate's against libjpeg-turbo:
-    ±1 on well under 1 % of the pixels). Measured: max |ΔP(go)| 0.0031, mean 0.0004 (with the
+    ±1 on well under 1 % of the pixels). Measured with causeway-synth-v2: max |ΔP(go)| 0.0024, mean 0.0006
+    (causeway-synth-v1: 0.0031 and 0.0004; with the
     engine's old f32 triangle resize it was 0.054 and 0.0045 on this clip); the same top-1 in every window."""
     import numpy as np
     import torch
@@ -78,7 +80,7 @@ def test_python_preprocessing_gives_the_rust_engines_scores_on_real_frames(fixtu
     stored = json.loads((FIXTURE / "engine_clip-00544.json").read_text())
     engine = {w["end_frame"]: {int(k): v for k, v in w["scores"].items()} for w in stored["windows"]}
     ds = read_dataset(FIXTURE, splits=("test",))
-    model = OnnxModel(Path(__file__).parents[1] / "causeway-synth-v1.onnx")
+    model = OnnxModel(Path(__file__).parents[1] / "causeway-synth-v2.onnx")
     ws = WindowSet(clip, cache_frames(clip, 160, 96, ds.manifest, "decode"), ds.manifest, 3, 160, 96)
     diffs = []
     for i, w in enumerate(ws.windows):

@@ -10,7 +10,7 @@ pub const HOME_ENV: &str = "CAUSEWAY_HOME";
 /// The environment variable the `ort` crate itself reads for the ONNX Runtime library.
 pub const ORT_DYLIB_ENV: &str = "ORT_DYLIB_PATH";
 /// The reference model, relative to the repository root.
-pub const DEFAULT_MODEL: &str = "models/causeway-synth-v1.onnx";
+pub const DEFAULT_MODEL: &str = "models/causeway-synth-v2.onnx";
 /// Where `pip install onnxruntime==1.31.1 --target $CAUSEWAY_HOME/onnxruntime` puts the library.
 pub const ONNXRUNTIME_UNDER_HOME: &str = "onnxruntime/onnxruntime/capi/libonnxruntime.so.1.31.1";
 
@@ -32,7 +32,7 @@ pub fn default_dataset_dir() -> PathBuf {
     causeway_home().join("default-dataset")
 }
 
-/// The reference model: `models/causeway-synth-v1.onnx` found from the current directory
+/// The reference model: `models/causeway-synth-v2.onnx` found from the current directory
 /// upwards (so it works from the repository root and from inside a crate directory); if no
 /// ancestor has it, the relative path itself, which then fails with a clear "not found".
 pub fn default_model() -> PathBuf {

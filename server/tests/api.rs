@@ -31,7 +31,7 @@ async fn the_catalogue_lists_the_data_set_and_the_served_model() {
     assert_eq!(datasets[0]["name"], "fixture");
     assert_eq!(datasets[0]["clips"], 7);
     let models = server.get_json(&s, "/api/models").await;
-    assert_eq!(models[0]["name"], "causeway-synth-v1");
+    assert_eq!(models[0]["name"], "causeway-synth-v2");
     assert_eq!(models[0]["served"], true);
     assert_eq!(models[0]["sha256"].as_str().map(str::len), Some(64));
 }
@@ -46,7 +46,7 @@ async fn a_clip_is_scored_on_first_request_and_its_numbers_follow_the_decision_r
     assert_eq!(clip["tracks"].as_array().map(Vec::len), Some(3));
     assert_eq!(clip["ground_truth"]["risk_objects"], json!([1]));
     let results = &clip["results"];
-    assert_eq!(results["provenance"]["model"]["name"], "causeway-synth-v1");
+    assert_eq!(results["provenance"]["model"]["name"], "causeway-synth-v2");
     assert_eq!(results["provenance"]["operator"], "conv-mask");
     assert_eq!(results["stale"], false);
     let windows = results["windows"].as_array().expect("windows");

@@ -20,7 +20,7 @@ impl ModelCopy {
         let source = reference_model();
         let source_dir = source.parent().expect("models dir");
         let dir = tempfile::tempdir().expect("temp dir");
-        let card_path = source_dir.join("causeway-synth-v1.card.json");
+        let card_path = source_dir.join("causeway-synth-v2.card.json");
         let card: serde_json::Value =
             serde_json::from_slice(&std::fs::read(&card_path).expect("card")).expect("card JSON");
         for role in ["monolithic", "encoder", "decoder"] {
@@ -35,10 +35,10 @@ impl ModelCopy {
     }
 
     fn write_card(&self) -> PathBuf {
-        let path = self.path("causeway-synth-v1.card.json");
+        let path = self.path("causeway-synth-v2.card.json");
         std::fs::write(&path, serde_json::to_vec_pretty(&self.card).expect("JSON"))
             .expect("write card");
-        self.path("causeway-synth-v1.onnx")
+        self.path("causeway-synth-v2.onnx")
     }
 
     fn set_graph(&mut self, role: &str, file: &str) {
@@ -64,13 +64,13 @@ fn the_unchanged_copy_loads_so_the_failures_below_are_the_edits() {
 #[test]
 fn a_text_file_renamed_onnx_is_refused_as_not_an_onnx_graph() {
     let mut copy = ModelCopy::new();
-    std::fs::write(copy.path("causeway-synth-v1.onnx"), "this is not a model\n").expect("write");
-    copy.set_graph("monolithic", "causeway-synth-v1.onnx");
+    std::fs::write(copy.path("causeway-synth-v2.onnx"), "this is not a model\n").expect("write");
+    copy.set_graph("monolithic", "causeway-synth-v2.onnx");
     let err = load(&copy.write_card());
     let message = err.to_string();
     assert!(matches!(err, EngineError::Model { .. }), "{message}");
     assert!(
-        message.contains("causeway-synth-v1.onnx"),
+        message.contains("causeway-synth-v2.onnx"),
         "names the file: {message}"
     );
     assert!(
@@ -83,12 +83,12 @@ fn a_text_file_renamed_onnx_is_refused_as_not_an_onnx_graph() {
 fn a_graph_with_the_wrong_inputs_is_refused_naming_the_missing_input() {
     let mut copy = ModelCopy::new();
     // The encoder is a real ONNX graph, but its inputs are `frame` and `mask`.
-    copy.set_graph("monolithic", "causeway-synth-v1.encoder.onnx");
+    copy.set_graph("monolithic", "causeway-synth-v2.encoder.onnx");
     copy.write_card();
-    let err = load(&copy.path("causeway-synth-v1.card.json"));
+    let err = load(&copy.path("causeway-synth-v2.card.json"));
     let message = err.to_string();
     assert!(
-        message.contains("causeway-synth-v1.encoder.onnx"),
+        message.contains("causeway-synth-v2.encoder.onnx"),
         "names the file: {message}"
     );
     assert!(message.contains("ONNX contract"), "{message}");
@@ -98,8 +98,8 @@ fn a_graph_with_the_wrong_inputs_is_refused_naming_the_missing_input() {
 #[test]
 fn a_split_pair_listed_the_wrong_way_round_is_refused() {
     let mut copy = ModelCopy::new();
-    copy.set_graph("encoder", "causeway-synth-v1.decoder.onnx");
-    copy.set_graph("decoder", "causeway-synth-v1.encoder.onnx");
+    copy.set_graph("encoder", "causeway-synth-v2.decoder.onnx");
+    copy.set_graph("decoder", "causeway-synth-v2.encoder.onnx");
     let message = load(&copy.write_card()).to_string();
     assert!(message.contains("encoder graph"), "{message}");
     assert!(message.contains("missing input `frame`"), "{message}");
@@ -114,7 +114,7 @@ fn a_card_with_the_wrong_sha256_is_refused() {
     assert!(matches!(err, EngineError::Card { .. }), "{message}");
     assert!(message.contains("sha256 mismatch"), "{message}");
     assert!(
-        message.contains("causeway-synth-v1.decoder.onnx"),
+        message.contains("causeway-synth-v2.decoder.onnx"),
         "{message}"
     );
 }
@@ -122,8 +122,8 @@ fn a_card_with_the_wrong_sha256_is_refused() {
 #[test]
 fn a_model_without_its_card_is_refused() {
     let copy = ModelCopy::new();
-    let message = load(&copy.path("causeway-synth-v1.onnx")).to_string();
-    assert!(message.contains("causeway-synth-v1.card.json"), "{message}");
+    let message = load(&copy.path("causeway-synth-v2.onnx")).to_string();
+    assert!(message.contains("causeway-synth-v2.card.json"), "{message}");
     assert!(message.contains("not found"), "{message}");
 }
 

@@ -72,14 +72,14 @@ def parser() -> argparse.ArgumentParser:
     e = sub.add_parser("export", help="write the ONNX graphs and the model card of a run")
     e.add_argument("--run", required=True)
     e.add_argument("--out-dir", default="models")
-    e.add_argument("--name", required=True, help="e.g. causeway-synth-v1")
+    e.add_argument("--name", required=True, help="e.g. causeway-synth-v2")
     e.add_argument("--no-split", action="store_true", help="monolithic graph only")
     e.add_argument("--no-parity", action="store_true", help="skip the onnxruntime parity check")
 
     v = sub.add_parser("evaluate", help="go/stop and risk-object accuracy of a run")
     src = v.add_mutually_exclusive_group(required=True)
     src.add_argument("--run", help="a run directory")
-    src.add_argument("--onnx", help="a shipped monolithic graph (its .card.json beside it), e.g. models/causeway-synth-v1.onnx")
+    src.add_argument("--onnx", help="a shipped monolithic graph (its .card.json beside it), e.g. models/causeway-synth-v2.onnx")
     v.add_argument("--data", required=True)
     v.add_argument("--split", default="val", choices=["train", "val", "test"])
     v.add_argument("--mask-mode", choices=["conv", "rgb", "feature"], default=None,

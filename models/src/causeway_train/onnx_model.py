@@ -1,5 +1,5 @@
 """A shipped ONNX graph behind the PyTorch model's evaluation interface, so that
-`python -m causeway_train evaluate --onnx models/causeway-synth-v1.onnx` scores the shipped
+`python -m causeway_train evaluate --onnx models/causeway-synth-v2.onnx` scores the shipped
 model with exactly the preprocessing, sample rule and interventions of a trained run (the
 ONNX initialisers do not map back onto the PyTorch state dict: the exporter folds LSTM biases
 and some batch-norm terms). Only the convolution-mask operator the graph was exported with

@@ -18,7 +18,7 @@ use crate::paths;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The model's monolithic graph or its card (default: models/causeway-synth-v1.onnx).
+    /// The model's monolithic graph or its card (default: models/causeway-synth-v2.onnx).
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// A data set directory (default: $CAUSEWAY_HOME/default-dataset).

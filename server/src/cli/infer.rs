@@ -25,7 +25,7 @@ pub struct Args {
     /// The database (default: $CAUSEWAY_HOME/causeway.db).
     #[arg(long)]
     pub db: Option<PathBuf>,
-    /// The model's monolithic graph or its card (default: models/causeway-synth-v1.onnx).
+    /// The model's monolithic graph or its card (default: models/causeway-synth-v2.onnx).
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// How objects are removed: conv-mask (the paper), rgb-mask or feature.

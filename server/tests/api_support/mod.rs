@@ -20,7 +20,7 @@ use import_fixtures::*;
 pub const CROSSING: [&str; 6] = ["clip-a", "clip-b", "clip-c", "clip-d", "clip-e", "clip-f"];
 
 pub fn reference_model() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/causeway-synth-v1.onnx")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/causeway-synth-v2.onnx")
 }
 
 /// A directory with the fixture data set imported into `causeway.db`.

@@ -22,7 +22,7 @@ pub fn models_dir() -> PathBuf {
 }
 
 pub fn reference_model() -> PathBuf {
-    let path = models_dir().join("causeway-synth-v1.onnx");
+    let path = models_dir().join("causeway-synth-v2.onnx");
     assert!(
         path.is_file(),
         "the shipped reference model {} is missing (models/ trains and exports it)",
