@@ -157,7 +157,11 @@ def main() -> None:
     def val_score(s: str) -> float:  # mean mAcc over the paper's four scenarios, on val
         return sum(vals[s]["risk"][sc]["macc"] for sc in PAPER_SCENARIOS if sc in vals[s]["risk"]) / len(PAPER_SCENARIOS)
 
-    chosen = max(schemes, key=val_score) if schemes else None
+    # Validation picks among every run with a validation evaluation, tested here or not.
+    picked_from = [s for s in NAMES if (cmp_dir / f"{s}.val.eval.json").exists()]
+    for s in picked_from:
+        vals.setdefault(s, json.loads((cmp_dir / f"{s}.val.eval.json").read_text()))
+    chosen = max(picked_from, key=val_score) if picked_from else None
     any_cfg = configs[schemes[0]] if schemes else None
     rate = next((configs[s]["training"]["hole_rate"] for s in schemes if s != "paper"), None)
     how_ref = (f"the shipped model `{args.reference_onnx}` is the export of the `{args.reference_run}` run, so its "
@@ -212,7 +216,9 @@ def main() -> None:
                          f"{m['train_windows_per_s']} | "
                          f"{'–' if w is None else round(w)} |")
         lines += ["", f"Chosen on the validation split (mean mAcc over the paper's four scenarios): **{chosen}** "
-                      f"({', '.join(f'{s} {100 * val_score(s):.1f}' for s in schemes)}). Everything below is test.", ""]
+                      f"({', '.join(f'{s} {100 * val_score(s):.1f}' for s in picked_from)})"
+                      + ("" if chosen in schemes else " — it has no test evaluation in these tables (see the notes)")
+                      + ". Everything below is test.", ""]
     lines += ["## Test split: summary", "",
               "Mean mAcc over the paper's four scenarios (and over all five), go/stop accuracy over every window, and "
               "the causal gap on all samples: ΔP(go) risk − ΔP(go) non-risk, and ΔP(go) risk − ΔP(go) background "
@@ -235,9 +241,9 @@ def main() -> None:
         best_m4 = sum(evals[best]["risk"][sc]["macc"] for sc in PAPER_SCENARIOS) / 4
         wins = [sc for sc in PAPER_SCENARIOS if evals[best]["risk"][sc]["macc"] > ref["risk"][sc]["macc"]]
         lines += ["", f"Best same-budget scheme on test: {best} ({pct(best_m4)} mean mAcc over the four scenarios, "
-                      f"above the shipped model in {len(wins)} of 4: {', '.join(wins) or 'none'}; shipped {pct(ref_m4)}). "
-                      + ("It does not clearly beat the shipped model, which therefore stays shipped."
-                         if len(wins) < 4 else "It beats the shipped model in every scenario.")]
+                      f"above the first row in {len(wins)} of 4: {', '.join(wins) or 'none'}; first row {pct(ref_m4)}). "
+                      + ("It does not clearly beat the first row."
+                         if len(wins) < 4 else "It beats the first row in every scenario.")]
     lines += ["", "## Test split: risk-object identification, mAcc %", ""] + risk_table(rows, "macc")
     same = all(abs(ev["risk"][sc]["acc_50"] - ev["risk"][sc]["macc"]) < 1e-12 for _, ev in rows for sc in SCENARIOS)
     if same:
