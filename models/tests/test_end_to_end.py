@@ -116,3 +116,35 @@ def test_every_model_flag_and_the_optimizer_reach_the_run_config(tiny_dataset, t
         assert config["model"][name.replace("-", "_")] == kind(values[name]), name
     assert config["model"]["blocks"] == [1, 1, 1]
     assert config["training"]["optimizer"] == "adamw" and config["training"]["weight_decay"] == 0.01
+
+
+def test_the_pixel_attention_baseline_trains_and_tests_only_the_objects_it_attends(tmp_path):
+    """Kim & Canny's baseline as the paper re-implements it: trained end to end without
+    intervention, then each window's attended objects (and only those) are masked out of the
+    RGB input in turn; the scene's cause frees the ego."""
+    from causeway_train.evaluate import causality_tested, evaluate, risk_samples
+
+    data = write_tiny_dataset(tmp_path / "data", clips=40, frames=6, seed=5)
+    run = tmp_path / "run"
+    assert main(["train", "--data", str(data), "--out", str(run), "--variant", "pixel_attention", "--epochs", "6",
+                 "--batch-size", "8", "--threads", "1", *TINY_FLAGS]) == 0
+    config = json.loads((run / "config.json").read_text())
+    assert config["intervention"] is False and config["model"]["aggregation"] == "pixel"
+    val = json.loads((run / "metrics.json").read_text())["val"]
+    assert val["mask_mode"] == "rgb"
+    risk = val["risk"]["all"]
+    assert val["go_stop"]["all"]["accuracy"] >= 0.9
+    assert risk["top1"] >= 0.8 > risk["random_top1"] and val["contrast"]["all"]["d_risk"] > 0.3
+
+    model, _ = load_run(run)
+    ds = read_dataset(data, splits=("val",))
+    clips = ds.clips["val"]
+    windows = WindowSet(clips, cache_frames(clips, 64, 32, ds.manifest, "decode"), ds.manifest, 3, 64, 32)
+    rows = {(r["clip"], r["end_frame"]): r for r in evaluate(model, windows, "cpu", keep_windows=True)["windows"]}
+    samples = risk_samples(windows)
+    assert samples
+    for i in samples:
+        w = windows.windows[i]
+        tested = causality_tested(model, windows, i, "cpu")
+        scores = rows[(windows.clips[w.clip].id, w.end)]["scores"]
+        assert set(scores) == {w.track_ids[k] for k in range(len(w.track_ids)) if tested[k]}

@@ -14,7 +14,7 @@ from causeway_train.variants import VARIANTS
 
 TINY = dict(input_width=64, input_height=32, width=8, blocks=(1, 1, 1), hidden=12, roi_size=4, roi_channels=5,
             fc=(16, 8, 4))
-EXPORTED = ["partial_cnn_object", "partial_cnn_object_attention", "partial_cnn_conv", "vanilla_cnn",
+EXPORTED = ["partial_cnn_object", "partial_cnn_object_attention", "pixel_attention", "partial_cnn_conv", "vanilla_cnn",
             "partial_cnn_object+geometry"]  # +geometry: model v2's box geometry in the object branch
 MODELS_DIR = Path(__file__).resolve().parents[1]
 
@@ -78,6 +78,16 @@ def test_graphs_have_the_contract_names_opset_and_weights_inside(exported):
     assert list(ins) == ["feature_maps", "ego_features", "boxes", "obj_valid"] and list(outs) == ["logits"]
     _, _, outs = _io(exported["partial_cnn_object_attention"][1]["monolithic"])
     assert list(outs) == ["logits", "attention"]
+    _, _, outs = _io(exported["pixel_attention"][1]["monolithic"])
+    assert list(outs) == ["logits", "pixel_attention"] and outs["pixel_attention"][1:] == [3, 2, 4]  # T, h, w
+
+
+def test_the_pixel_attention_card_names_its_output_and_its_causality_test(exported):
+    model, files = exported["pixel_attention"]
+    card = json.loads(write_card(model, files, "tiny-pixel", {"variant": "pixel_attention"}, None, None).read_text())
+    assert card["outputs"] == ["logits", "pixel_attention"] and set(card["graphs"]) == {"monolithic"}
+    assert card["causality_test"] == {"attention_threshold": 0.002, "frame": "last"}
+    assert card["removal_operator"] == "rgb"
 
 
 def test_a_batch_of_one_window_without_objects_runs_in_onnxruntime(exported):

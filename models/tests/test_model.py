@@ -24,9 +24,11 @@ def inputs(b: int, n: int, seed: int = 0, t: int = 3, h: int = 32, w: int = 64):
     return torch.randn(b, t, 3, h, w, generator=g), masks, boxes, torch.ones(b, n)
 
 
-# Every variant as the paper has it, with the object branch on a finer stage, and (for the
+# Every variant as the paper has it, with the object branch on a finer stage (pixel attention has
+# no object branch, and pools the last stage), and (for the
 # variants that have an object branch, which box geometry belongs to) with box geometry.
-SHAPES = [(name, 0, 0) for name in sorted(VARIANTS)] + [(name, 1, 0) for name in sorted(VARIANTS)] + [
+SHAPES = [(name, 0, 0) for name in sorted(VARIANTS)] + [
+    (name, 1, 0) for name in sorted(VARIANTS) if VARIANTS[name].model.get("aggregation") != "pixel"] + [
     (name, 0, 6) for name in sorted(VARIANTS) if VARIANTS[name].model.get("use_objects", True)]
 
 
@@ -37,7 +39,10 @@ def test_every_variant_runs_forward_and_backward_and_every_parameter_gets_a_grad
     out = model(*inputs(3, n))
     logits = logits_of(out)
     assert logits.shape == (3, 2) and torch.isfinite(logits).all()
-    if isinstance(out, tuple):
+    if isinstance(out, tuple) and model.cfg.aggregation == "pixel":
+        fh, fw = 32 // model.cfg.feature_stride, 64 // model.cfg.feature_stride
+        assert out[1].shape == (3, 3, fh, fw)
+    elif isinstance(out, tuple):
         assert out[1].shape == (3, n)
     (logits[:, 0].sum() - logits[:, 1].sum()).backward()
     for pname, p in model.named_parameters():
@@ -82,6 +87,43 @@ def test_attention_weights_sum_to_one_over_the_valid_objects():
     torch.testing.assert_close(att.sum(1), torch.ones(2))
     assert att[0, 1] == 0 and (att >= 0).all()
     assert torch.all(att_none == 0)
+
+
+def test_pixel_attention_weighs_each_frames_cells_to_one_and_ignores_the_object_list():
+    model = tiny_model("pixel_attention").eval()
+    frames, masks, boxes, valid = inputs(2, 3)
+    with torch.no_grad():
+        logits, att = model(frames, masks, boxes, valid)
+        logits_none, att_none = model(frames, masks, boxes[:, :, :0], valid[:, :0])
+    torch.testing.assert_close(att.sum(dim=(2, 3)), torch.ones(2, 3))
+    assert (att >= 0).all()
+    # The baseline sees pixels only: which boxes are listed changes nothing.
+    torch.testing.assert_close(logits, logits_none, rtol=0, atol=0)
+    torch.testing.assert_close(att, att_none, rtol=0, atol=0)
+    # Its removal is in the pixels: masking a region changes the answer.
+    with torch.no_grad():
+        masked, _ = model(frames, masks * 0 + 1 - (torch.arange(64) < 32).float().view(1, 1, 1, 1, 64), boxes, valid)
+    assert not torch.allclose(masked, logits)
+
+
+def test_the_causality_test_puts_only_attended_objects_to_the_test():
+    from causeway_train.evaluate import attended
+
+    attention = np.full((2, 4), 0.001, dtype=np.float32)  # h=2, w=4 cells of stride 16
+    attention[1, 3] = 0.5
+    boxes = np.array([[0, 0, 10, 10],       # cell (0, 0) only: 0.001 < 0.002
+                      [40, 20, 60, 30],     # cells (1, 2..3): reaches 0.5
+                      [100, 40, 120, 60],   # outside the map: overlaps no cell
+                      [30, 0, 50, 10]])     # cells (0, 1..3): 0.001
+    assert attended(attention, boxes, 16).tolist() == [False, True, False, False]
+    assert attended(attention, boxes, 16, threshold=0.001).tolist() == [True, True, False, True]
+
+
+def test_pixel_attention_needs_no_object_branch_and_the_last_stage():
+    with pytest.raises(ValueError, match="no object branch"):
+        ModelConfig(**{**TINY, "aggregation": "pixel", "use_objects": True})
+    with pytest.raises(ValueError, match="pools the last stage"):
+        ModelConfig(**{**TINY, **VARIANTS["pixel_attention"].model, "roi_stage": 1})
 
 
 def test_the_object_branch_makes_the_answer_depend_on_the_object_list():

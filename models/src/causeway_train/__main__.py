@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         model, config = load_run(args.run)
         # The split pair's contract (ego_feature = mean of feature_map) holds only when the
         # object branch pools the last stage; other models ship the monolithic graph only.
-        split = not args.no_split and model.cfg.aggregation != "attention" and model.cfg.roi_stage == 0
+        split = not args.no_split and model.cfg.aggregation == "mean" and model.cfg.roi_stage == 0
         files = export_graphs(model, Path(args.out_dir), args.name, split=split)
         report = None if args.no_parity else parity(model, files)
         mpath = Path(args.run) / "metrics.json"

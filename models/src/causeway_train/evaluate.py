@@ -13,6 +13,11 @@ and the random-selection expectation of top-1. A window without objects counts a
 The causal contrast (`risk_accuracy`) asks whether the model tells a cause from a bystander:
 mean ΔP(go) for removing a risk object, a non-risk object, and a background hole of the
 removal holes' own size/position distribution.
+
+The pixel-attention baseline (Kim & Canny 2017) is scored as the paper re-implements it
+(section V-D): its attention map filters the detections (`attended`), and only those are put to
+the causality test — masked out of the RGB input, the model re-run — so the same argmax of
+P(go | object removed) picks the cause among them.
 """
 
 from __future__ import annotations
@@ -30,6 +35,11 @@ from .intervention import box_pixels, erase_box, pool_decoy
 from .model import DrivingModel, logits_of
 
 IOU_THRESHOLDS = (0.50, 0.55, 0.60, 0.65, 0.70, 0.75, 0.80, 0.85, 0.90, 0.95)
+
+# The paper's filter threshold for the pixel-attention baseline ("we set the threshold at
+# 0.002"), applied to our map: softmax weights over the h x w cells of the stride-s map
+# (60 cells at 160x96, so 0.002 is an eighth of a uniform map's 0.0167).
+PIXEL_ATTENTION_THRESHOLD = 0.002
 
 
 def _forward(model: DrivingModel, batch: dict, device) -> torch.Tensor:
@@ -213,6 +223,44 @@ def _intervene_on_features(model: DrivingModel, windows: WindowSet, i: int, devi
     return torch.softmax(logits, dim=1)[:, 0].cpu().numpy()
 
 
+def attended(attention: np.ndarray, boxes: np.ndarray, stride: int,
+             threshold: float = PIXEL_ATTENTION_THRESHOLD) -> np.ndarray:
+    """attention [h, w] (one frame's cell weights), boxes [N, 4] (input pixels) -> bool [N]:
+    which objects have a cell they overlap whose attention reaches `threshold`."""
+    h, w = attention.shape
+    keep = np.zeros(len(boxes), dtype=bool)
+    for k, box in enumerate(boxes):
+        r0, r1, c0, c1 = box_pixels(np.asarray(box, dtype=np.float64) / stride, w, h)
+        keep[k] = r1 > r0 and c1 > c0 and float(attention[r0:r1, c0:c1].max()) >= threshold
+    return keep
+
+
+@torch.no_grad()
+def pixel_attention_maps(model: DrivingModel, windows: WindowSet, i: int, device) -> np.ndarray:
+    """The pixel-attention model's maps [T, h, w] on window i as it is (nothing removed)."""
+    w = windows.windows[i]
+    item = {"frames": torch.from_numpy(np.ascontiguousarray(windows.frames_of(w))),
+            "masks": torch.ones(windows.t, 1, windows.height, windows.width),
+            "boxes": torch.from_numpy(np.ascontiguousarray(windows.scaled_boxes(w))), "label": w.label,
+            "removed": -1}
+    batch = collate([item])
+    out = model(normalise(batch["frames"].to(device)), batch["masks"].to(device), batch["boxes"].to(device),
+                batch["obj_valid"].to(device))
+    return out[1][0].cpu().numpy()
+
+
+def causality_tested(model: DrivingModel, windows: WindowSet, i: int, device) -> np.ndarray:
+    """bool [N]: the objects of window i that go to the causality test. Every object for the
+    intervention models; for pixel attention those its last frame's map attends (`attended`),
+    or every object when it attends none (a filter that leaves nothing would answer nothing)."""
+    n = len(windows.windows[i].track_ids)
+    if model.cfg.aggregation != "pixel" or n == 0:
+        return np.ones(n, dtype=bool)
+    last_boxes = windows.scaled_boxes(windows.windows[i])[-1]  # [N, 4]
+    keep = attended(pixel_attention_maps(model, windows, i, device)[-1], last_boxes, model.cfg.feature_stride)
+    return keep if keep.any() else np.ones(n, dtype=bool)
+
+
 def risk_scores(model: DrivingModel, windows: WindowSet, i: int, device) -> np.ndarray:
     """P(go | object k removed) for every object k of window i (Algorithm 2; one batched call)."""
     n = len(windows.windows[i].track_ids)
@@ -255,12 +303,14 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
         p = intervene(model, windows, i, device, [([], [])] + removals, [hole] if hole is not None else [])
         factual, full, list_all = float(p[0]), p[1: 1 + n], p[1 + n: 1 + 2 * n]
         list_only, mask_only = list_all[risk_idx], p[1 + 2 * n: 1 + 2 * n + len(risk_idx)]
-        scores = {w.track_ids[k]: float(full[k]) for k in range(n)}
+        tested = causality_tested(model, windows, i, device)  # [N]
+        ranked = np.where(tested, full, -np.inf)  # untested objects cannot be picked
+        scores = {w.track_ids[k]: float(full[k]) for k in range(n) if tested[k]}
         results[(clip.id, w.end)] = scores
         rows.append({"clip": clip.id, "end_frame": w.end, "factual_p_go": factual, "scores": scores})
         ok_list = 0
         if n:
-            ok = int(w.track_ids[int(np.argmax(full))] in risk)
+            ok = int(w.track_ids[int(np.argmax(ranked))] in risk)
             # The object branch alone: the pick when objects leave only the list (mask untouched).
             ok_list = int(w.track_ids[int(np.argmax(list_all))] in risk)
             rand = len(risk_idx) / n

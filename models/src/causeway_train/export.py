@@ -21,6 +21,7 @@ from torch import nn
 from torch.export import Dim
 
 from .batches import MEAN, SCALE, STD
+from .evaluate import PIXEL_ATTENTION_THRESHOLD
 from .model import DrivingModel
 
 OPSET = 18
@@ -89,8 +90,8 @@ def export_graphs(model: DrivingModel, out_dir: Path, name: str, split: bool = T
     model = model.cpu().eval()
     model.encoder.mask_mode = model.cfg.mask_mode
     out_dir.mkdir(parents=True, exist_ok=True)
-    attention = model.cfg.aggregation == "attention"
-    outputs = ["logits", "attention"] if attention else ["logits"]
+    attention = model.cfg.aggregation != "mean"
+    outputs = output_names(model.cfg)
     ex = example_inputs(model)
     bdim, ndim = Dim.DYNAMIC, Dim.DYNAMIC
     files = {"monolithic": out_dir / f"{name}.onnx"}
@@ -98,7 +99,7 @@ def export_graphs(model: DrivingModel, out_dir: Path, name: str, split: bool = T
             {"frames": {0: bdim}, "masks": {0: bdim}, "boxes": {0: bdim, 2: ndim}, "obj_valid": {0: bdim, 1: ndim}})
     if split:
         if attention:
-            raise ValueError("the attention variant is exported monolithic only (docs/model-contract.md)")
+            raise ValueError("the attention variants are exported monolithic only (docs/model-contract.md)")
         if model.cfg.roi_stage:
             raise ValueError("a model whose object branch pools an earlier stage (roi_stage) is exported "
                              "monolithic only: its ego feature is not the mean of that map")
@@ -118,6 +119,13 @@ def export_graphs(model: DrivingModel, out_dir: Path, name: str, split: bool = T
                 {"feature_maps": {0: bdim}, "ego_features": {0: bdim}, "boxes": {0: bdim, 2: ndim},
                  "obj_valid": {0: bdim, 1: ndim}})
     return files
+
+
+def output_names(cfg) -> list[str]:
+    """The monolithic graph's outputs (docs/model-contract.md): logits, and the object
+    attention [B,N] or the pixel attention maps [B,T,h,w] of the two attention variants."""
+    return {"mean": ["logits"], "attention": ["logits", "attention"],
+            "pixel": ["logits", "pixel_attention"]}[cfg.aggregation]
 
 
 def _session(path: Path):
@@ -176,7 +184,10 @@ def write_card(model: DrivingModel, files: dict[str, Path], name: str, config: d
         "feature_channels": cfg.feature_channels,
         "removal_operator": cfg.mask_mode,
         "graphs": {role: {"file": p.name, "sha256": sha256(p), "bytes": p.stat().st_size} for role, p in files.items()},
-        "outputs": ["logits", "attention"] if cfg.aggregation == "attention" else ["logits"],
+        "outputs": output_names(cfg),
+        # The pixel-attention baseline's causality test (evaluate.py, `attended`).
+        **({"causality_test": {"attention_threshold": PIXEL_ATTENTION_THRESHOLD, "frame": "last"}}
+           if cfg.aggregation == "pixel" else {}),
         "model": cfg.to_dict(),
         "parameters": sum(p.numel() for p in model.parameters()),
         "training_data": {

@@ -24,6 +24,11 @@ Shape symbols (used in every docstring and comment below):
     g = h_e (+) mean over valid i of h_i     (attention variant: attention-weighted sum)
     g -> FC 100-50-10 -> 2 logits, class order (go, stop)
 
+    The pixel-attention baseline (aggregation "pixel", Kim & Canny 2017) has no object branch
+    and no ego LSTM: per frame t, a soft attention alpha_t [B,h*w] over the map's cells, asked
+    by the previous LSTM state, pools a context [B,C] for an LSTM cell; h_T -> FC -> logits,
+    and the maps alpha [B,T,h,w] are its second output (the causality test filters on them).
+
 Why it is shaped so:
 - Partial convolutions (Liu et al. 2018, NVIDIA's formulation) let a zeroed mask region act as
   "this object is not there": masked pixels never reach any output, and the renormalisation
@@ -58,7 +63,7 @@ from torchvision.ops import roi_align
 
 BACKBONES = ("partial", "vanilla")
 MASK_MODES = ("conv", "rgb")
-AGGREGATIONS = ("mean", "attention")
+AGGREGATIONS = ("mean", "attention", "pixel")
 
 
 @dataclass
@@ -70,7 +75,9 @@ class ModelConfig:
     # the (normalised) image and the convolutions see an all-ones mask (Table 2, "Mask").
     mask_mode: str = "conv"
     use_objects: bool = True  # the object branch ("Partial CNN + Object")
-    aggregation: str = "mean"  # "mean" message passing (the paper) or object "attention"
+    # "mean" message passing (the paper), object "attention" (Wang et al. 2018), or the
+    # "pixel" attention of Kim & Canny 2017 (no object branch; a Table 3 baseline)
+    aggregation: str = "mean"
     input_width: int = 160
     input_height: int = 96
     frames: int = 3
@@ -103,6 +110,12 @@ class ModelConfig:
             raise ValueError("model config: a vanilla CNN has no mask input; use mask_mode 'rgb'")
         if self.aggregation == "attention" and not self.use_objects:
             raise ValueError("model config: attention aggregates objects; it needs use_objects")
+        if self.aggregation == "pixel" and self.use_objects:
+            raise ValueError("model config: pixel attention pools image cells; it has no object branch "
+                             "(use_objects false)")
+        if self.aggregation == "pixel" and self.roi_stage:
+            raise ValueError("model config: pixel attention pools the last stage; roi_stage is the "
+                             "object branch's, which it has not")
         if not 1 <= len(self.blocks) <= 4 or min(self.blocks) < 1:
             raise ValueError(f"model config: blocks {self.blocks} must be 1 to 4 stages of >= 1 block")
         if self.geometry < 0 or (self.geometry and not self.use_objects):
@@ -300,8 +313,15 @@ class Decoder(nn.Module):
         super().__init__()
         self.cfg = cfg
         c, e = cfg.feature_channels, cfg.hidden
-        self.ego_lstm = nn.LSTM(cfg.ego_channels, e, batch_first=True)
         g_dim = e
+        if cfg.aggregation == "pixel":
+            # Kim & Canny's attention: score(cell) = w . tanh(W_x x_cell + W_h h_{t-1}).
+            self.pix_key = nn.Conv2d(c, e, 1)
+            self.pix_query = nn.Linear(e, e, bias=False)
+            self.pix_score = nn.Conv2d(e, 1, 1, bias=False)
+            self.pix_cell = nn.LSTMCell(c, e)
+        else:
+            self.ego_lstm = nn.LSTM(cfg.ego_channels, e, batch_first=True)
         if cfg.use_objects:
             self.roi_reduce = nn.Conv2d(c, cfg.roi_channels, 1)
             obj_in = cfg.roi_channels * cfg.roi_size**2
@@ -347,7 +367,28 @@ class Decoder(nn.Module):
         out, _ = self.obj_lstm(seq)
         return out[:, -1].reshape(b, n, -1)
 
+    def pixel_attention(self, feature_maps: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """feature_maps [B,T,C,h,w] -> logits [B,2], attention [B,T,h,w] (each frame's sums to 1).
+        A loop over T (3) frames with an LSTM cell: each frame's attention is asked by the state
+        the previous frames left, as in Kim & Canny; T is fixed, so it exports unrolled."""
+        b, t, c, fh, fw = feature_maps.shape
+        keys = self.pix_key(feature_maps.flatten(0, 1))  # [B*T, E, h, w]
+        keys = keys.reshape(b, t, -1, fh, fw)  # [B, T, E, h, w]
+        h = feature_maps.new_zeros(b, self.cfg.hidden)  # [B, E]
+        cell = feature_maps.new_zeros(b, self.cfg.hidden)
+        maps = []
+        for i in range(t):
+            query = self.pix_query(h)[:, :, None, None]  # [B, E, 1, 1]
+            score = self.pix_score(torch.tanh(keys[:, i] + query)).flatten(1)  # [B, h*w]
+            alpha = torch.softmax(score, dim=1)  # [B, h*w]
+            context = (feature_maps[:, i].flatten(2) * alpha.unsqueeze(1)).sum(2)  # [B, C]
+            h, cell = self.pix_cell(context, (h, cell))
+            maps.append(alpha.reshape(b, fh, fw))
+        return self.classifier(self.dropout(h)), torch.stack(maps, dim=1)  # [B, 2], [B, T, h, w]
+
     def forward(self, feature_maps, ego_features, boxes, obj_valid):
+        if self.cfg.aggregation == "pixel":
+            return self.pixel_attention(feature_maps)
         out, _ = self.ego_lstm(ego_features)
         h_e = self.dropout(out[:, -1])
         if not self.cfg.use_objects:
@@ -375,7 +416,8 @@ class Decoder(nn.Module):
 
 class DrivingModel(nn.Module):
     """The monolithic model: frames [B,T,3,H,W], masks [B,T,1,H,W], boxes [B,T,N,4],
-    obj_valid [B,N] -> logits [B,2] (and attention [B,N] for the attention variant)."""
+    obj_valid [B,N] -> logits [B,2] (and attention [B,N] for the attention variant, or
+    [B,T,h,w] for pixel attention)."""
 
     def __init__(self, cfg: ModelConfig):
         super().__init__()

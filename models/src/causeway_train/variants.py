@@ -1,5 +1,6 @@
-"""The driving-model variants of the paper's ablation (Table 2), plus the object-level
-attention baseline (Table 3's "object-level attention selector", Wang et al. 2018).
+"""The driving-model variants of the paper's ablation (Table 2), plus Table 3's two attention
+baselines: the object-level attention selector (Wang et al. 2018) and pixel-level attention
+with a causality test (Kim & Canny 2017, as the paper re-implements it: `evaluate.py`).
 
 Each variant is one flag set: backbone (vanilla / partial convolutions), the inference-time
 removal operator ("rgb": zero the pixels; "conv": zero the partial-conv mask), the object
@@ -51,6 +52,11 @@ VARIANTS: dict[str, Variant] = {
         Variant("partial_cnn_object_attention",
                 {"mask_mode": "conv", "use_objects": True, "aggregation": "attention"}, True,
                 "object-level attention (Table 3 baseline), Partial CNN + Object, TwI"),
+        # Kim & Canny train an end-to-end model on plain convolutions, without intervention,
+        # and test causality by masking image regions out of the RGB input.
+        Variant("pixel_attention",
+                {"backbone": "vanilla", "mask_mode": "rgb", "use_objects": False, "aggregation": "pixel"},
+                False, "pixel-level attention + causality test (Table 3 baseline, Kim & Canny)"),
     ]
 }
 
