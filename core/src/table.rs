@@ -13,7 +13,7 @@ use crate::metrics::Metrics;
 /// One method's row of metrics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MethodRow {
-    /// e.g. `causeway-synth-v2 conv-mask`, `attention (causeway-synth-v1-attention)`, `random`.
+    /// e.g. `causeway-synth-v2 conv-mask`, `attention (causeway-synth-v2-attention)`, `random`.
     pub method: String,
     pub kind: MethodKind,
     /// A baseline that reads the simulator's exact bird's-eye state, which a real system would

@@ -2,7 +2,7 @@
 //!
 //! simulate (once: the default benchmark is deterministic, so an existing complete copy is
 //! reused) → import (a no-op when already imported) → infer on the test split with the shipped
-//! reference model and its attention variant (cached results are never recomputed) →
+//! reference model and the shipped attention baselines (cached results are never recomputed) →
 //! evaluate, printing the table and writing it as markdown → serve the explorer (unless
 //! `--no-serve`). Each step is the very subcommand a user would run by hand, called with the
 //! arguments spelled out here.
@@ -49,8 +49,6 @@ pub struct Args {
 /// The benchmark the reference model was trained on (`models/README.md`).
 pub const DEFAULT_CLIPS: usize = 700;
 pub const DEFAULT_SEED: u64 = 7;
-/// The attention variant shipped beside the reference model (the attention-selector baseline).
-pub const ATTENTION_MODEL: &str = "models/causeway-synth-v1-attention.onnx";
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let dataset = args.dataset.unwrap_or_else(paths::default_dataset_dir);
@@ -101,22 +99,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         replace: false,
     })?;
 
-    let mut models = vec![paths::default_model()];
-    let attention = paths::default_model().with_file_name(
-        PathBuf::from(ATTENTION_MODEL)
-            .file_name()
-            .context("attention model path has a file name")?,
-    );
-    if attention.is_file() {
-        models.push(attention);
-    }
-    for model in &models {
-        let operators: &[Operator] = if model == &models[0] {
-            &args.operators
-        } else {
-            // The attention selector reads the factual pass's weights; one operator suffices.
-            &[Operator::ConvMask]
-        };
+    let runs: Vec<(PathBuf, Vec<Operator>)> =
+        std::iter::once((paths::default_model(), args.operators.clone()))
+            .chain(
+                super::serve::shipped_baselines()
+                    .into_iter()
+                    .map(|(path, operator)| (path, vec![operator])),
+            )
+            .collect();
+    let models: Vec<PathBuf> = runs.iter().map(|(path, _)| path.clone()).collect();
+    for (model, operators) in &runs {
         for &operator in operators {
             super::infer::run(super::infer::Args {
                 db: db.clone(),

@@ -10,6 +10,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::{Context as _, bail};
+use causeway_core::Operator;
 
 use crate::api::{self, AppState, auth::AuthMode};
 use crate::db::{self, Db};
@@ -29,7 +30,7 @@ pub struct Args {
     #[arg(long = "static")]
     pub static_dir: Option<PathBuf>,
     /// Models to serve (repeatable; the first is the default) [default: the shipped reference
-    /// model and its attention variant].
+    /// model and the shipped attention baselines].
     #[arg(long = "model")]
     pub models: Vec<PathBuf>,
     /// Requests the engine queue holds per model before answering 503 Busy.
@@ -40,15 +41,29 @@ pub struct Args {
     pub threshold: f32,
 }
 
-/// The models served when none are named.
-pub fn default_models() -> Vec<PathBuf> {
+/// The baselines shipped beside the reference model (in `models/`), each with the removal
+/// operator it is scored with: the object-attention selector reads only its factual pass's
+/// weights (stored under `conv-mask`); Kim & Canny's causality test masks RGB pixels.
+pub const SHIPPED_BASELINES: [(&str, Operator); 2] = [
+    ("causeway-synth-v2-attention.onnx", Operator::ConvMask),
+    ("causeway-synth-v2-pixel.onnx", Operator::RgbMask),
+];
+
+/// The shipped baselines that are present beside the reference model, with their operators.
+pub fn shipped_baselines() -> Vec<(PathBuf, Operator)> {
     let reference = paths::default_model();
-    let attention = reference.with_file_name("causeway-synth-v1-attention.onnx");
-    let mut models = vec![reference];
-    if attention.is_file() {
-        models.push(attention);
-    }
-    models
+    SHIPPED_BASELINES
+        .iter()
+        .map(|(file, operator)| (reference.with_file_name(file), *operator))
+        .filter(|(path, _)| path.is_file())
+        .collect()
+}
+
+/// The models served when none are named: the reference, then the shipped baselines.
+pub fn default_models() -> Vec<PathBuf> {
+    std::iter::once(paths::default_model())
+        .chain(shipped_baselines().into_iter().map(|(path, _)| path))
+        .collect()
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

@@ -26,9 +26,19 @@ pub struct ModelCard {
     pub graphs: Graphs,
     #[serde(default)]
     pub outputs: Vec<String>,
+    /// The pixel-attention baseline's causality test (models with a `pixel_attention` output).
+    #[serde(default)]
+    pub causality_test: Option<CausalityTest>,
     /// Everything else (training data, command, metrics), kept for provenance displays.
     #[serde(flatten)]
     pub extra: serde_json::Map<String, serde_json::Value>,
+}
+
+/// Which objects the pixel-attention baseline puts to the causality test: those whose box, in
+/// the window's last frame, covers a feature-map cell whose attention reaches the threshold.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+pub struct CausalityTest {
+    pub attention_threshold: f32,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -109,6 +119,14 @@ impl ModelCard {
             || n.std.iter().any(|s| !(s.is_finite() && *s > 0.0))
         {
             return Err("normalisation.scale and every normalisation.std must be positive".into());
+        }
+        if let Some(test) = &self.causality_test
+            && !(0.0..=1.0).contains(&test.attention_threshold)
+        {
+            return Err(format!(
+                "causality_test.attention_threshold must be in [0, 1], found {}",
+                test.attention_threshold
+            ));
         }
         if self.feature_stride == 0 || self.feature_channels == 0 {
             return Err("feature_stride and feature_channels must be positive".into());

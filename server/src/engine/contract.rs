@@ -26,7 +26,7 @@ pub struct TensorSpec {
     pub dims: Vec<Dim>,
 }
 
-/// Which of the three graphs (or the attention variant) a file is meant to be.
+/// Which of the three graphs a file is meant to be.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GraphKind {
     Monolithic,
@@ -87,11 +87,49 @@ pub fn spec(kind: GraphKind, card: &ModelCard) -> (Vec<TensorSpec>, Vec<TensorSp
     }
 }
 
-/// The optional `attention` output of the attention variant.
-pub fn attention_spec() -> TensorSpec {
-    TensorSpec {
-        name: "attention",
-        dims: vec![Dim::Any, Dim::Any],
+/// What a monolithic graph returns besides its logits, as the card's `outputs` names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Head {
+    /// Logits only: the intervention models.
+    Logits,
+    /// `attention` [B, N]: the object-level attention selector (Wang et al.).
+    ObjectAttention,
+    /// `pixel_attention` [B, T, h, w]: the pixel-attention + causality-test baseline (Kim &
+    /// Canny), one weight per feature-map cell and frame.
+    PixelAttention,
+}
+
+impl Head {
+    /// The head a card's `outputs` declare.
+    pub fn of(card: &ModelCard) -> Self {
+        if card.outputs.iter().any(|o| o == "pixel_attention") {
+            Head::PixelAttention
+        } else if card.outputs.iter().any(|o| o == "attention") {
+            Head::ObjectAttention
+        } else {
+            Head::Logits
+        }
+    }
+
+    /// The extra output's contract under this card, if the head has one.
+    pub fn spec(self, card: &ModelCard) -> Option<TensorSpec> {
+        let (h, w) = card.feature_size();
+        match self {
+            Head::Logits => None,
+            Head::ObjectAttention => Some(TensorSpec {
+                name: "attention",
+                dims: vec![Dim::Any, Dim::Any],
+            }),
+            Head::PixelAttention => Some(TensorSpec {
+                name: "pixel_attention",
+                dims: vec![
+                    Dim::Any,
+                    Dim::Fixed(i64::from(card.window.frames)),
+                    Dim::Fixed(h as i64),
+                    Dim::Fixed(w as i64),
+                ],
+            }),
+        }
     }
 }
 
@@ -102,7 +140,7 @@ pub fn check(
     kind: GraphKind,
     card: &ModelCard,
     path: &Path,
-    want_attention: bool,
+    head: Head,
 ) -> Result<()> {
     let fail = |reason: String| EngineError::Model {
         path: path.to_owned(),
@@ -112,9 +150,7 @@ pub fn check(
         ),
     };
     let (inputs, mut outputs) = spec(kind, card);
-    if want_attention {
-        outputs.push(attention_spec());
-    }
+    outputs.extend(head.spec(card));
     let declared_inputs: Vec<(&str, &ValueType)> = session
         .inputs()
         .iter()

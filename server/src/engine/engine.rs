@@ -8,6 +8,10 @@
 //!   encoded once for all T windows that contain the frame.
 //!
 //! The `feature` operator always uses the split pair (it edits the encoder's feature map).
+//!
+//! The two attention baselines run window by window on the monolithic graph: the object
+//! attention selector needs only the factual pass; the pixel-attention baseline's causality
+//! test removes only the objects its factual attention map attends ([`attended`]).
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -19,7 +23,7 @@ use causeway_core::{
 use super::error::{EngineError, Result};
 use super::inputs::{WindowObjects, frame_removals, push_frame_input};
 use super::model::{Model, SessionOptions};
-use super::preprocess::PreparedClip;
+use super::preprocess::{PreparedClip, covered_cells};
 use super::runtime::Runtime;
 use super::timeline::FrameCache;
 
@@ -141,7 +145,11 @@ impl Engine {
     /// The removal sets [`Engine::timeline_passes`] will evaluate for each window of `clip`,
     /// known from the clip's tracks alone (no images): lets a caller skip cached work.
     pub fn planned_removals(&self, clip: &Clip) -> Vec<(WindowRef, Vec<RemovalSet>)> {
-        plan_removals(clip, self.model.window_frames(), self.model.has_attention())
+        plan_removals(
+            clip,
+            self.model.window_frames(),
+            self.model.plans_factual_only(),
+        )
     }
 
     /// Checks that `end_frame` names a full window of the clip.
@@ -208,6 +216,9 @@ impl Engine {
         if self.model.has_attention() {
             return self.attention_passes(clip, window);
         }
+        if self.model.has_pixel_attention() {
+            return self.causality_test_passes(clip, window, operator);
+        }
         let removals = removal_sets(&clip.tracks_in(end_frame));
         let logits = self.logits(clip, end_frame, operator, &removals)?;
         Ok(WindowPasses {
@@ -228,7 +239,7 @@ impl Engine {
         clip: &PreparedClip,
         operator: Operator,
     ) -> Result<Vec<WindowPasses>> {
-        if self.model.has_attention() || !self.model.has_split_pair() {
+        if self.model.plans_factual_only() || !self.model.has_split_pair() {
             return self.timeline_passes_window_by_window(clip, operator);
         }
         self.check_operator(operator)?;
@@ -340,6 +351,61 @@ impl Engine {
         })
     }
 
+    /// The pixel-attention baseline's passes: the factual one, whose attention map says which
+    /// objects to test ([`attended`]), then one removal per tested object.
+    fn causality_test_passes(
+        &mut self,
+        clip: &PreparedClip,
+        window: WindowRef,
+        operator: Operator,
+    ) -> Result<WindowPasses> {
+        self.check_operator(operator)?;
+        let started = Instant::now();
+        let objects = WindowObjects::new(clip, window);
+        let factual = vec![RemovalSet::factual()];
+        let (frames, masks, boxes, valid) =
+            self.monolithic_batch(clip, window, operator, &objects, &factual);
+        let out = self
+            .model
+            .run_monolithic(1, objects.len(), &frames, &masks, &boxes, &valid)?;
+        self.stats.frames_encoded += u64::from(window.len);
+        self.stats.rows_decoded += 1;
+        let card = self.model.card();
+        let (fh, fw) = card.feature_size();
+        let threshold = card
+            .causality_test
+            .map_or(0.0, |test| test.attention_threshold);
+        let maps = out.pixel_attention.unwrap_or_default();
+        let last = maps.len().saturating_sub(fh * fw);
+        let last_boxes: Vec<(TrackId, [f32; 4])> = objects
+            .tracks
+            .iter()
+            .filter_map(|t| clip.box_at(*t, window.end_frame).map(|b| (*t, b)))
+            .collect();
+        let mut tested = attended(
+            &maps[last..],
+            (fh, fw),
+            card.feature_stride as f32,
+            &last_boxes,
+            threshold,
+        );
+        if tested.is_empty() {
+            // A filter that leaves nothing would answer nothing: test every object (as
+            // `evaluate.py`, `causality_tested`).
+            tested = objects.tracks.clone();
+        }
+        let removals = removal_sets(&tested);
+        let mut logits = out.logits;
+        logits.extend(self.monolithic(clip, window, operator, &objects, &removals[1..])?);
+        Ok(WindowPasses {
+            window,
+            removals,
+            logits,
+            attention: None,
+            elapsed: started.elapsed(),
+        })
+    }
+
     fn check_operator(&self, operator: Operator) -> Result<()> {
         if operator == Operator::Feature && !self.model.has_split_pair() {
             return Err(EngineError::Unsupported {
@@ -407,14 +473,41 @@ impl Engine {
     }
 }
 
+/// The tracks whose box covers a cell of `map` (one frame's attention, row-major `h × w`
+/// cells of `stride` pixels) with attention ≥ `threshold`, in the given order: the objects
+/// Kim & Canny's causality test examines (the paper's re-implementation filters detections by
+/// attention; `evaluate.py`'s `attended` is the same rule).
+pub fn attended(
+    map: &[f32],
+    (h, w): (usize, usize),
+    stride: f32,
+    boxes: &[(TrackId, [f32; 4])],
+    threshold: f32,
+) -> Vec<TrackId> {
+    if map.len() != h * w {
+        return Vec::new();
+    }
+    boxes
+        .iter()
+        .filter(|(_, bbox)| {
+            let (xs, ys) = covered_cells(*bbox, stride, w, h);
+            ys.flat_map(|y| xs.clone().map(move |x| y * w + x))
+                .any(|cell| map[cell] >= threshold)
+        })
+        .map(|(track, _)| *track)
+        .collect()
+}
+
 /// The removal sets of every window of `clip` for a model with `window_frames` frames per
-/// window: the factual pass and one single-track removal per track of the window's last frame
-/// (the attention variant: the factual pass only). Known from the tracks alone, so callers can
-/// look up what is cached before decoding a frame.
+/// window: the factual pass and one single-track removal per track of the window's last frame.
+/// With `factual_only` (the attention baselines, [`Model::plans_factual_only`]): the factual
+/// pass alone, since the selector needs no other and the causality test's removals depend on
+/// what the factual pass attends. Known from the tracks alone, so callers can look up what is
+/// cached before decoding a frame.
 pub fn plan_removals(
     clip: &Clip,
     window_frames: usize,
-    attention: bool,
+    factual_only: bool,
 ) -> Vec<(WindowRef, Vec<RemovalSet>)> {
     (window_frames.saturating_sub(1)..clip.frames.len())
         .map(|end| {
@@ -422,7 +515,7 @@ pub fn plan_removals(
                 end_frame: end as u32,
                 len: window_frames as u32,
             };
-            let removals = if attention {
+            let removals = if factual_only {
                 vec![RemovalSet::factual()]
             } else {
                 let mut present: Vec<TrackId> = clip
@@ -523,6 +616,31 @@ impl WindowPasses {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_causality_test_keeps_the_objects_on_an_attended_cell() {
+        // 2 × 4 cells of 16 px; one cell holds the attention.
+        let mut map = vec![0.001f32; 8];
+        map[7] = 0.5; // row 1, column 3
+        let boxes = [
+            (TrackId(1), [0.0, 0.0, 10.0, 10.0]),     // cell (0, 0): 0.001
+            (TrackId(2), [40.0, 20.0, 60.0, 30.0]),   // cells (1, 2..4): reaches 0.5
+            (TrackId(3), [100.0, 40.0, 120.0, 60.0]), // off the map: no cell
+            (TrackId(4), [30.0, 0.0, 50.0, 10.0]),    // cells (0, 1..4): 0.001
+        ];
+        assert_eq!(
+            attended(&map, (2, 4), 16.0, &boxes, 0.002),
+            vec![TrackId(2)]
+        );
+        assert_eq!(
+            attended(&map, (2, 4), 16.0, &boxes, 0.001),
+            vec![TrackId(1), TrackId(2), TrackId(4)]
+        );
+        assert!(
+            attended(&map[..4], (2, 4), 16.0, &boxes, 0.0).is_empty(),
+            "a wrong-sized map attends nothing"
+        );
+    }
 
     #[test]
     fn p_go_is_the_softmax_of_the_go_logit() {

@@ -30,7 +30,7 @@ pub mod worker;
 
 pub use card::ModelCard;
 pub use engine::{
-    Batching, ENGINE_VERSION, Engine, EngineOptions, EngineStats, WindowPasses, p_go_of,
+    Batching, ENGINE_VERSION, Engine, EngineOptions, EngineStats, WindowPasses, attended, p_go_of,
     plan_removals,
 };
 pub use error::EngineError;

@@ -10,7 +10,7 @@ use ort::session::builder::GraphOptimizationLevel;
 use ort::value::TensorRef;
 
 use super::card::{self, GraphRef, ModelCard};
-use super::contract::{self, GraphKind};
+use super::contract::{self, GraphKind, Head};
 use super::error::{EngineError, Result};
 use super::runtime::{Runtime, panic_message};
 
@@ -42,7 +42,7 @@ pub struct Model {
     sha256: String,
     monolithic: Session,
     split: Option<SplitPair>,
-    has_attention: bool,
+    head: Head,
 }
 
 #[derive(Debug)]
@@ -63,13 +63,15 @@ pub struct Encoded {
     pub width: usize,
 }
 
-/// Logits (and attention, for the attention variant) of a batch.
+/// Logits (and attention, for the attention variants) of a batch.
 #[derive(Debug, Clone)]
 pub struct Predictions {
     /// B × [go, stop].
     pub logits: Vec<[f32; 2]>,
     /// B × N, when the model has an `attention` output.
     pub attention: Option<Vec<f32>>,
+    /// B × T × h × w, when the model has a `pixel_attention` output.
+    pub pixel_attention: Option<Vec<f32>>,
 }
 
 impl Model {
@@ -100,7 +102,7 @@ impl Model {
                 });
             }
         }
-        let want_attention = card.outputs.iter().any(|o| o == "attention");
+        let declared = Head::of(&card);
 
         let (monolithic_path, monolithic, sha256) = open_graph(
             runtime,
@@ -108,20 +110,29 @@ impl Model {
             &card.graphs.monolithic,
             GraphKind::Monolithic,
             &card,
-            want_attention,
+            declared,
             options,
         )?;
         // A graph may expose `attention` even when the card forgets to say so.
-        let has_attention =
-            want_attention || monolithic.outputs().iter().any(|o| o.name() == "attention");
-        if has_attention && !want_attention {
+        let head = if declared == Head::Logits
+            && monolithic.outputs().iter().any(|o| o.name() == "attention")
+        {
             contract::check(
                 &monolithic,
                 GraphKind::Monolithic,
                 &card,
                 &monolithic_path,
-                true,
+                Head::ObjectAttention,
             )?;
+            Head::ObjectAttention
+        } else {
+            declared
+        };
+        if head == Head::PixelAttention && card.causality_test.is_none() {
+            return Err(EngineError::Card {
+                path: card_path,
+                reason: "a model with a `pixel_attention` output needs `causality_test.attention_threshold` (docs/model-contract.md)".into(),
+            });
         }
 
         let split = match (&card.graphs.encoder, &card.graphs.decoder) {
@@ -132,7 +143,7 @@ impl Model {
                     enc,
                     GraphKind::Encoder,
                     &card,
-                    false,
+                    Head::Logits,
                     options,
                 )?;
                 let (_, decoder, _) = open_graph(
@@ -141,7 +152,7 @@ impl Model {
                     dec,
                     GraphKind::Decoder,
                     &card,
-                    false,
+                    Head::Logits,
                     options,
                 )?;
                 Some(SplitPair { encoder, decoder })
@@ -156,7 +167,7 @@ impl Model {
             sha256,
             monolithic,
             split,
-            has_attention,
+            head,
         })
     }
 
@@ -185,9 +196,25 @@ impl Model {
         self.split.is_some()
     }
 
-    /// True for the attention variant (an `attention` output per object).
+    /// What the monolithic graph returns besides logits.
+    pub fn head(&self) -> Head {
+        self.head
+    }
+
+    /// True for the object-attention selector (an `attention` output per object).
     pub fn has_attention(&self) -> bool {
-        self.has_attention
+        self.head == Head::ObjectAttention
+    }
+
+    /// True for the pixel-attention + causality-test baseline (a `pixel_attention` output).
+    pub fn has_pixel_attention(&self) -> bool {
+        self.head == Head::PixelAttention
+    }
+
+    /// True when a window's stored factual pass is all a plan can name in advance (both
+    /// attention baselines; [`super::engine::plan_removals`]).
+    pub fn plans_factual_only(&self) -> bool {
+        self.head != Head::Logits
     }
 
     pub fn window_frames(&self) -> usize {
@@ -207,12 +234,14 @@ impl Model {
     ) -> Result<Predictions> {
         let (t, h, w) = self.dims();
         let err = self.run_error("monolithic");
-        let has_attention = self.has_attention;
+        let head = self.head;
+        let (fh, fw) = self.card.feature_size();
         if batch == 0 {
             // Never run B = 0: ONNX Runtime's LSTM aborts the process on an empty batch.
             return Ok(Predictions {
                 logits: Vec::new(),
-                attention: has_attention.then(Vec::new),
+                attention: (head == Head::ObjectAttention).then(Vec::new),
+                pixel_attention: (head == Head::PixelAttention).then(Vec::new),
             });
         }
         check_len(&err, "frames", frames, batch * t * 3 * h * w)?;
@@ -229,22 +258,29 @@ impl Model {
             ])
             .map_err(&err)?;
         let logits = read_logits(&outputs, batch).map_err(&err)?;
-        let attention = if has_attention {
-            let (_, values) = outputs["attention"]
-                .try_extract_tensor::<f32>()
-                .map_err(&err)?;
-            if values.len() != batch * objects {
+        let read = |name: &str, want: usize, shape: &str| -> Result<Vec<f32>> {
+            let (_, values) = outputs[name].try_extract_tensor::<f32>().map_err(&err)?;
+            if values.len() != want {
                 return Err(err(ort::Error::new(format!(
-                    "attention has {} values, expected B×N = {}",
-                    values.len(),
-                    batch * objects
+                    "{name} has {} values, expected {shape} = {want}",
+                    values.len()
                 ))));
             }
-            Some(values.to_vec())
-        } else {
-            None
+            Ok(values.to_vec())
         };
-        Ok(Predictions { logits, attention })
+        let attention = match head {
+            Head::ObjectAttention => Some(read("attention", batch * objects, "B×N")?),
+            _ => None,
+        };
+        let pixel_attention = match head {
+            Head::PixelAttention => Some(read("pixel_attention", batch * t * fh * fw, "B×T×h×w")?),
+            _ => None,
+        };
+        Ok(Predictions {
+            logits,
+            attention,
+            pixel_attention,
+        })
     }
 
     /// Runs the encoder on B frames: `frames` B×3×H×W, `masks` B×1×H×W.
@@ -389,7 +425,7 @@ fn open_graph(
     graph: &GraphRef,
     kind: GraphKind,
     card: &ModelCard,
-    want_attention: bool,
+    head: Head,
     options: SessionOptions,
 ) -> Result<(PathBuf, Session, String)> {
     let (path, bytes) = card::read_verified(card_path, graph)?;
@@ -425,6 +461,6 @@ fn open_graph(
             )));
         }
     };
-    contract::check(&session, kind, card, &path, want_attention)?;
+    contract::check(&session, kind, card, &path, head)?;
     Ok((path, session, graph.sha256.to_ascii_lowercase()))
 }

@@ -155,7 +155,7 @@ impl PreparedClip {
     }
 
     /// The normalised 3×H×W frame.
-    pub(crate) fn frame(&self, index: usize) -> &[f32] {
+    pub fn frame(&self, index: usize) -> &[f32] {
         &self.frames[index]
     }
 

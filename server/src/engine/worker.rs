@@ -93,7 +93,10 @@ pub struct LoadedModel {
     /// The card file as JSON (stored with the model's registration).
     pub card_path: std::path::PathBuf,
     pub monolithic_path: std::path::PathBuf,
+    /// The object-attention selector: its scores are attention weights.
     pub attention: bool,
+    /// Its scoring plans name only the factual pass ([`super::Model::plans_factual_only`]).
+    pub factual_plan: bool,
     pub window_frames: usize,
 }
 
@@ -130,6 +133,7 @@ impl Worker {
                     card_path: model.card_path().to_owned(),
                     monolithic_path: model.monolithic_path().to_owned(),
                     attention: model.has_attention(),
+                    factual_plan: model.plans_factual_only(),
                     window_frames: model.window_frames(),
                 }));
                 drop(loaded_tx);

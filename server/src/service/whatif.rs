@@ -40,7 +40,7 @@ impl Service {
         let plan = plan_removals(
             &loaded.clip,
             served.handle.model().window_frames,
-            served.attention(),
+            served.handle.model().factual_plan,
         );
         let status =
             scoring::missing_passes(self.db(), loaded.key, served.sha256(), operator, &plan)

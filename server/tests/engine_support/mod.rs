@@ -32,10 +32,21 @@ pub fn reference_model() -> PathBuf {
 }
 
 pub fn attention_model() -> PathBuf {
-    let path = models_dir().join("causeway-synth-v1-attention.onnx");
+    let path = models_dir().join("causeway-synth-v2-attention.onnx");
     assert!(
         path.is_file(),
         "the shipped attention model {} is missing",
+        path.display()
+    );
+    path
+}
+
+/// The shipped pixel-attention + causality-test baseline (Kim & Canny).
+pub fn pixel_attention_model() -> PathBuf {
+    let path = models_dir().join("causeway-synth-v2-pixel.onnx");
+    assert!(
+        path.is_file(),
+        "the shipped pixel-attention model {} is missing",
         path.display()
     );
     path
