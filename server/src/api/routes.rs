@@ -132,7 +132,7 @@ pub async fn models(
                         .served()
                         .iter()
                         .any(|s| s.name == m.name && s.sha256() != m.sha256),
-                attention: m.variant.contains("attention"),
+                attention: db::runs::is_attention_selector(&m.variant),
                 operators: operators
                     .iter()
                     .filter(|(sha, _)| *sha == m.sha256)

@@ -6,6 +6,14 @@ use causeway_core::Operator;
 use serde::Serialize;
 use sqlx::{Executor, Sqlite};
 
+/// Whether a card's `variant` is the object-attention selector (`models/`'s
+/// `partial_cnn_object_attention`), whose scores are attention weights. An exact name, not a
+/// substring: `pixel_attention` (Kim & Canny's causality test) scores P(go | object removed)
+/// like the intervention models.
+pub fn is_attention_selector(variant: &str) -> bool {
+    variant == "partial_cnn_object_attention"
+}
+
 /// A model whose results may be stored.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModelRow {
@@ -109,4 +117,17 @@ pub async fn finish_run(
     .await
     .context("cannot record the end of the run")?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_attention_selector;
+
+    #[test]
+    fn only_the_object_attention_selector_counts_as_attention_not_the_pixel_baseline() {
+        assert!(is_attention_selector("partial_cnn_object_attention"));
+        // Its scores are P(go | removed): showing them as attention weights would be wrong.
+        assert!(!is_attention_selector("pixel_attention"));
+        assert!(!is_attention_selector("partial_cnn_object"));
+    }
 }

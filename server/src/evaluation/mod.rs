@@ -189,7 +189,7 @@ pub async fn evaluate_with(
             || method
                 .variant
                 .as_deref()
-                .is_some_and(|v| v.contains("attention"))
+                .is_some_and(db::runs::is_attention_selector)
         {
             if attention_done.contains(&method.model_sha256) {
                 continue;

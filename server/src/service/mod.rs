@@ -195,7 +195,7 @@ impl Service {
                     sha256: one.sha256.clone(),
                 },
                 served: None,
-                attention: one.variant.contains("attention"),
+                attention: db::runs::is_attention_selector(&one.variant),
                 stale: stale_for(&one.name, &one.sha256),
             }),
             (None, []) => Err(Error::Unavailable(
