@@ -361,8 +361,9 @@ pub struct GroundTruth {
 pub struct WindowScores {
     pub window: WindowRef,
     pub factual_p_go: f32,
-    /// P(go | track removed) for every track of the window's last frame, by track id. For an
-    /// attention-variant model: the attention weight of each object.
+    /// P(go | track removed) for every track of the window's last frame, by track id (the
+    /// pixel-attention baseline: for the tracks its causality test examined). For the
+    /// attention selector: the attention weight of each object.
     pub scores: Vec<TrackScore>,
     /// The paper's rule: arg max over `scores`.
     pub risk_object: Option<TrackId>,

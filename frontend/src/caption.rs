@@ -57,6 +57,23 @@ pub fn removal_caption(name: &str, factual: f32, removed: f32, threshold: f32) -
     }
 }
 
+/// The note under the risk chart when some objects of the window have no score: the
+/// pixel-attention baseline puts only the objects its attention covers to the causality test,
+/// so a missing bar means "not tested", never "no effect". `None` when every object is scored.
+pub fn untested_note(untested: &[TrackId]) -> Option<String> {
+    let names: Vec<String> = untested.iter().map(|t| t.to_string()).collect();
+    match names.as_slice() {
+        [] => None,
+        [one] => Some(format!(
+            "Object {one} has no bar: this method removes only the objects its attention covers, and it did not attend to this one."
+        )),
+        many => Some(format!(
+            "Objects {} have no bar: this method removes only the objects its attention covers, and it did not attend to these.",
+            many.join(", ")
+        )),
+    }
+}
+
 fn capitalise(s: &str) -> String {
     let mut c = s.chars();
     c.next()
@@ -67,6 +84,21 @@ fn capitalise(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn objects_the_causality_test_skipped_are_named_as_untested_not_as_harmless() {
+        assert_eq!(untested_note(&[]), None);
+        assert_eq!(
+            untested_note(&[TrackId(4)]).as_deref(),
+            Some(
+                "Object 4 has no bar: this method removes only the objects its attention covers, and it did not attend to this one."
+            )
+        );
+        assert!(
+            untested_note(&[TrackId(4), TrackId(7)])
+                .is_some_and(|n| n.starts_with("Objects 4, 7 have no bar"))
+        );
+    }
 
     #[test]
     fn an_object_whose_removal_lets_the_driver_go_is_named_as_the_cause() {

@@ -31,7 +31,12 @@ NAMES = {"paper": "Algorithm 1 as written (`--scheme paper`)",
          "balanced_rep": "v1 balanced holes, replicate (1 torch thread; no geometry: see notes)",
          "bal_adamw_geo": "balanced holes + box geometry + AdamW",
          "cf_adamw_geo": "counterfactual + box geometry + AdamW, seed 0",
-         "cf_adamw_geo_s1": "counterfactual + box geometry + AdamW, seed 1"}
+         "cf_adamw_geo_s1": "counterfactual + box geometry + AdamW, seed 1",
+         "matched_adamw_geo": "leak-free matched holes + box geometry + AdamW",
+         "att_adamw_geo": "object-attention model, counterfactual + box geometry + AdamW (scored here by intervention)",
+         "pixel_adamw": "pixel-level attention + causality test (Kim & Canny; AdamW, no intervention)"}
+# Runs of other variants than the reference's (baselines): shown, never picked as the reference.
+REFERENCE_VARIANT = "partial_cnn_object"
 
 # The paper, Table 2 (mAcc, %, per scenario CV / CP / PV / C) and Table 3 (mAcc, %).
 PAPER_TABLE2 = {
@@ -157,8 +162,13 @@ def main() -> None:
     def val_score(s: str) -> float:  # mean mAcc over the paper's four scenarios, on val
         return sum(vals[s]["risk"][sc]["macc"] for sc in PAPER_SCENARIOS if sc in vals[s]["risk"]) / len(PAPER_SCENARIOS)
 
-    # Validation picks among every run with a validation evaluation, tested here or not.
-    picked_from = [s for s in NAMES if (cmp_dir / f"{s}.val.eval.json").exists()]
+    # Validation picks among every reference-variant run with a validation evaluation, tested
+    # here or not (a baseline's run is a comparison, not a candidate).
+    def variant_of(s: str) -> str:
+        cfg = cmp_dir / s / "config.json"
+        return json.loads(cfg.read_text())["variant"] if cfg.exists() else REFERENCE_VARIANT
+
+    picked_from = [s for s in NAMES if (cmp_dir / f"{s}.val.eval.json").exists() and variant_of(s) == REFERENCE_VARIANT]
     for s in picked_from:
         vals.setdefault(s, json.loads((cmp_dir / f"{s}.val.eval.json").read_text()))
     chosen = max(picked_from, key=val_score) if picked_from else None
@@ -192,7 +202,7 @@ def main() -> None:
         budget = (f"{tr['max_steps']} optimiser steps" if tr.get("max_steps") else f"{tr['epochs']} epochs"
                   + (f" or {tr['max_minutes']:g} min" if tr.get("max_minutes") else ""))
         lines += ["## Same-budget comparison of the training-time intervention schemes", "",
-                  f"Variant `partial_cnn_object`, every run trained alike: {clips} training "
+                  "Variant `partial_cnn_object` unless the table says otherwise, every run trained alike: {clips} training "
                   f"clips ({any_cfg['data']['train_windows']} windows), {budget}, batch {tr['batch_size']}, "
                   f"lr {tr['lr']}, seed {tr['seed']}, input {any_cfg['model']['input_width']}×"
                   f"{any_cfg['model']['input_height']}, `--hole-rate {rate}` (the paper scheme has none), "
@@ -203,19 +213,20 @@ def main() -> None:
                      if args.reference_run else
                      "The reference model was trained elsewhere (its card says how), so it is a reference, "
                      "not a same-budget row."), "",
-                  "| run | optimizer (weight decay) | box geometry | seed | epochs | steps | torch threads | training s | "
-                  "windows/s | wall s (with evaluation per epoch) |",
-                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+                  "| run | variant | optimizer (weight decay) | box geometry | seed | epochs | steps | torch threads | "
+                  "training s | windows/s | wall s (with evaluation per epoch) |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         for s in schemes:
             m = metrics[s]
             w = wall_seconds(cmp_dir / f"{s}.time")
             t = configs[s]["training"]
-            lines.append(f"| {NAMES[s]} | {t.get('optimizer', 'adam')} ({t['weight_decay']:g}) | "
+            lines.append(f"| {NAMES[s]} | `{configs[s]['variant']}` | {t.get('optimizer', 'adam')} ({t['weight_decay']:g}) | "
                          f"{configs[s]['model'].get('geometry', 0) or 'no'} | {t['seed']} | {m['epochs']} | {m['steps']} | "
                          f"{configs[s]['threads']} | {m['train_seconds']} | "
                          f"{m['train_windows_per_s']} | "
                          f"{'–' if w is None else round(w)} |")
-        lines += ["", f"Chosen on the validation split (mean mAcc over the paper's four scenarios): **{chosen}** "
+        lines += ["", f"Chosen on the validation split among the `{REFERENCE_VARIANT}` runs (mean mAcc over the paper's "
+                      f"four scenarios): **{chosen}** "
                       f"({', '.join(f'{s} {100 * val_score(s):.1f}' for s in picked_from)})"
                       + ("" if chosen in schemes else " — it has no test evaluation in these tables (see the notes)")
                       + ". Everything below is test.", ""]
@@ -237,7 +248,8 @@ def main() -> None:
                      f"({pct(ev['risk']['all']['random_top1'])}) |")
     if schemes and not args.reference_run:
         ref_m4 = sum(ref["risk"][sc]["macc"] for sc in PAPER_SCENARIOS) / 4
-        best = max(schemes, key=lambda s: sum(evals[s]["risk"][sc]["macc"] for sc in PAPER_SCENARIOS))
+        candidates = [s for s in schemes if configs[s]["variant"] == REFERENCE_VARIANT]
+        best = max(candidates, key=lambda s: sum(evals[s]["risk"][sc]["macc"] for sc in PAPER_SCENARIOS))
         best_m4 = sum(evals[best]["risk"][sc]["macc"] for sc in PAPER_SCENARIOS) / 4
         wins = [sc for sc in PAPER_SCENARIOS if evals[best]["risk"][sc]["macc"] > ref["risk"][sc]["macc"]]
         lines += ["", f"Best same-budget scheme on test: {best} ({pct(best_m4)} mean mAcc over the four scenarios, "

@@ -157,10 +157,27 @@ pub fn RiskChart(s: ClipState) -> impl IntoView {
             )
         })
     };
+    // Objects of the window's last frame without a score (only the pixel-attention baseline
+    // leaves some untested; the attention selector's weights cover every object).
+    let untested = move || {
+        let w = s.window.get()?;
+        let end = w.window.end_frame;
+        let missing: Vec<TrackId> = s.detail.with_value(|d| {
+            d.tracks
+                .iter()
+                .filter(|t| t.boxes.iter().any(|b| b.frame == end))
+                .map(|t| t.id)
+                .filter(|id| !w.scores.iter().any(|sc| sc.track == *id))
+                .collect()
+        });
+        crate::caption::untested_note(&missing)
+            .map(|note| view! { <p class="note" data-testid="untested">{note}</p> })
+    };
     view! {
         <figure class="chart-box">
             <figcaption>"Which removal lets the driver go?"<span class="meta">{caption}</span></figcaption>
             {body}
+            {untested}
         </figure>
     }
 }
