@@ -116,3 +116,47 @@ fn factual_map(engine: &mut Engine, clip: &causeway::engine::PreparedClip, end: 
         .pixel_attention
         .expect("a pixel_attention output")
 }
+
+/// The pixel model's files in a temporary directory with its card edited by `edit`.
+fn pixel_copy_with(
+    edit: impl FnOnce(&mut serde_json::Value),
+) -> (tempfile::TempDir, std::path::PathBuf) {
+    let source = pixel_attention_model();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let card_path = source.with_file_name("causeway-synth-v2-pixel.card.json");
+    let mut card: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&card_path).expect("card")).expect("card JSON");
+    edit(&mut card);
+    std::fs::copy(&source, dir.path().join("causeway-synth-v2-pixel.onnx")).expect("copy graph");
+    std::fs::write(
+        dir.path().join("causeway-synth-v2-pixel.card.json"),
+        serde_json::to_vec_pretty(&card).expect("JSON"),
+    )
+    .expect("write card");
+    let path = dir.path().join("causeway-synth-v2-pixel.onnx");
+    (dir, path)
+}
+
+#[test]
+fn a_pixel_attention_card_without_its_causality_test_is_refused_naming_the_field() {
+    let (_dir, path) = pixel_copy_with(|card| {
+        card.as_object_mut()
+            .expect("object")
+            .remove("causality_test");
+    });
+    let err = Engine::load(&runtime(), &path, EngineOptions::default()).expect_err("refused");
+    assert!(
+        err.to_string()
+            .contains("causality_test.attention_threshold"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_attention_threshold_outside_0_to_1_is_refused() {
+    let (_dir, path) = pixel_copy_with(|card| {
+        card["causality_test"]["attention_threshold"] = 2.0.into();
+    });
+    let err = Engine::load(&runtime(), &path, EngineOptions::default()).expect_err("refused");
+    assert!(err.to_string().contains("must be in [0, 1]"), "{err}");
+}
