@@ -202,7 +202,7 @@ def main() -> None:
         budget = (f"{tr['max_steps']} optimiser steps" if tr.get("max_steps") else f"{tr['epochs']} epochs"
                   + (f" or {tr['max_minutes']:g} min" if tr.get("max_minutes") else ""))
         lines += ["## Same-budget comparison of the training-time intervention schemes", "",
-                  "Variant `partial_cnn_object` unless the table says otherwise, every run trained alike: {clips} training "
+                  f"Variant `partial_cnn_object` unless the table says otherwise, every run trained alike: {clips} training "
                   f"clips ({any_cfg['data']['train_windows']} windows), {budget}, batch {tr['batch_size']}, "
                   f"lr {tr['lr']}, seed {tr['seed']}, input {any_cfg['model']['input_width']}×"
                   f"{any_cfg['model']['input_height']}, `--hole-rate {rate}` (the paper scheme has none), "
