@@ -22,7 +22,7 @@ use causeway_core::{
 
 use super::error::{EngineError, Result};
 use super::inputs::{WindowObjects, frame_removals, push_frame_input};
-use super::model::{Model, SessionOptions};
+use super::model::{Model, Predictions, SessionOptions};
 use super::preprocess::{PreparedClip, covered_cells};
 use super::runtime::Runtime;
 use super::timeline::FrameCache;
@@ -323,18 +323,31 @@ impl Engine {
             .collect()
     }
 
-    /// The attention variant's factual pass and its weights for the window's objects.
-    fn attention_passes(&mut self, clip: &PreparedClip, window: WindowRef) -> Result<WindowPasses> {
-        let started = Instant::now();
-        let objects = WindowObjects::new(clip, window);
-        let removals = vec![RemovalSet::factual()];
+    /// The window's factual pass on the monolithic graph with every output it has (the
+    /// attention baselines read theirs from it).
+    fn factual_pass(
+        &mut self,
+        clip: &PreparedClip,
+        window: WindowRef,
+        operator: Operator,
+        objects: &WindowObjects,
+    ) -> Result<Predictions> {
         let (frames, masks, boxes, valid) =
-            self.monolithic_batch(clip, window, Operator::ConvMask, &objects, &removals);
+            self.monolithic_batch(clip, window, operator, objects, &[RemovalSet::factual()]);
         let out = self
             .model
             .run_monolithic(1, objects.len(), &frames, &masks, &boxes, &valid)?;
         self.stats.frames_encoded += u64::from(window.len);
         self.stats.rows_decoded += 1;
+        Ok(out)
+    }
+
+    /// The attention variant's factual pass and its weights for the window's objects.
+    fn attention_passes(&mut self, clip: &PreparedClip, window: WindowRef) -> Result<WindowPasses> {
+        let started = Instant::now();
+        let objects = WindowObjects::new(clip, window);
+        let out = self.factual_pass(clip, window, Operator::ConvMask, &objects)?;
+        let removals = vec![RemovalSet::factual()];
         let weights = out.attention.unwrap_or_default();
         let attention = objects
             .tracks
@@ -362,14 +375,7 @@ impl Engine {
         self.check_operator(operator)?;
         let started = Instant::now();
         let objects = WindowObjects::new(clip, window);
-        let factual = vec![RemovalSet::factual()];
-        let (frames, masks, boxes, valid) =
-            self.monolithic_batch(clip, window, operator, &objects, &factual);
-        let out = self
-            .model
-            .run_monolithic(1, objects.len(), &frames, &masks, &boxes, &valid)?;
-        self.stats.frames_encoded += u64::from(window.len);
-        self.stats.rows_decoded += 1;
+        let out = self.factual_pass(clip, window, operator, &objects)?;
         let card = self.model.card();
         let (fh, fw) = card.feature_size();
         let threshold = card

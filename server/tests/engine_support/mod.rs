@@ -21,35 +21,28 @@ pub fn models_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models"))
 }
 
-pub fn reference_model() -> PathBuf {
-    let path = models_dir().join("causeway-synth-v2.onnx");
+/// A shipped model file in [`models_dir`], or a failure that names it.
+fn shipped(file: &str, what: &str) -> PathBuf {
+    let path = models_dir().join(file);
     assert!(
         path.is_file(),
-        "the shipped reference model {} is missing (models/ trains and exports it)",
+        "the shipped {what} {} is missing (models/ trains and exports it)",
         path.display()
     );
     path
 }
 
+pub fn reference_model() -> PathBuf {
+    shipped("causeway-synth-v2.onnx", "reference model")
+}
+
 pub fn attention_model() -> PathBuf {
-    let path = models_dir().join("causeway-synth-v2-attention.onnx");
-    assert!(
-        path.is_file(),
-        "the shipped attention model {} is missing",
-        path.display()
-    );
-    path
+    shipped("causeway-synth-v2-attention.onnx", "attention model")
 }
 
 /// The shipped pixel-attention + causality-test baseline (Kim & Canny).
 pub fn pixel_attention_model() -> PathBuf {
-    let path = models_dir().join("causeway-synth-v2-pixel.onnx");
-    assert!(
-        path.is_file(),
-        "the shipped pixel-attention model {} is missing",
-        path.display()
-    );
-    path
+    shipped("causeway-synth-v2-pixel.onnx", "pixel-attention model")
 }
 
 /// The ONNX Runtime library, or a failure that says how to install it.
