@@ -323,6 +323,89 @@ async fn a_what_if_toggle_changes_the_bars_to_the_servers_numbers() -> Result<()
 }
 
 #[tokio::test]
+async fn an_object_the_pixel_baseline_did_not_test_can_still_be_labelled_by_its_key() -> Result<()>
+{
+    let _one = serial().await;
+    let server = Server::start()?;
+    let b = Browser::start().await?;
+    b.log_in(&server, REVIEWER).await?;
+    // The pixel-attention baseline removes only the objects its attention covers: find a
+    // judged window where it left one of the last frame's objects without a score.
+    let query = "model=causeway-synth-v2-pixel&operator=rgb-mask";
+    let list: ClipList = b.get_json("/api/clips?limit=100").await?;
+    let mut found = None;
+    for item in &list.items {
+        let d: ClipDetail = b
+            .get_json(&format!("/api/clips/{}?{query}", item.id))
+            .await?;
+        let Some(w) = judged_window(&d) else { continue };
+        let end = w.window.end_frame;
+        let mut untested: Vec<u32> = d
+            .tracks
+            .iter()
+            .filter(|t| t.boxes.iter().any(|bx| bx.frame == end))
+            .map(|t| t.id.0)
+            .filter(|id| !w.scores.iter().any(|sc| sc.track.0 == *id))
+            .collect();
+        untested.sort();
+        if let Some(&first) = untested.first()
+            && w.scores.len() < 9
+        {
+            found = Some((d, w, first));
+            break;
+        }
+    }
+    let (d, w, untested) =
+        found.context("no clip of the test data set has an object the pixel baseline skipped")?;
+    b.client
+        .goto(&format!(
+            "{}/clips/{}?{query}&frame={}",
+            server.url, d.id, w.window.end_frame
+        ))
+        .await?;
+    // The chart keeps a slot for it, says why it has no bar, and the label panel and the
+    // what-if list both offer it.
+    b.wait_for(&format!(
+        "[data-testid=untested-slot][data-track='{untested}']"
+    ))
+    .await?;
+    let note = b.wait_for("[data-testid=untested]").await?.text().await?;
+    ensure!(
+        note.contains(&untested.to_string()) && note.contains("attention"),
+        "the note names the untested object: {note:?}"
+    );
+    b.wait_for(&format!("[data-testid=risk-chip][data-track='{untested}']"))
+        .await?;
+    b.wait_for(&format!(
+        "[data-testid=whatif-toggle][data-track='{untested}']"
+    ))
+    .await?;
+    b.screenshot("05b-untested").await?;
+    // Its number key comes right after the scored objects' keys.
+    let key = (w.scores.len() + 1).to_string();
+    b.press(&key, &format!("Digit{key}"), false).await?;
+    eventually!("the label is saved as version 1", {
+        Ok(b.wait_for("[data-testid=label-status]")
+            .await?
+            .attr("data-version")
+            .await?
+            .as_deref()
+            == Some("1"))
+    })?;
+    let after: ClipDetail = b.get_json(&format!("/api/clips/{}?{query}", d.id)).await?;
+    let risk = after
+        .label
+        .context("no label after saving")?
+        .state
+        .risk_objects;
+    ensure!(
+        risk.iter().map(|t| t.0).collect::<Vec<_>>() == [untested],
+        "key {key} labels object {untested}; the stored label says {risk:?}"
+    );
+    b.close().await
+}
+
+#[tokio::test]
 async fn a_risk_object_set_by_clicking_a_box_survives_a_reload() -> Result<()> {
     let _one = serial().await;
     let server = Server::start()?;

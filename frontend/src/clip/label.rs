@@ -301,12 +301,11 @@ pub fn LabelPanel(s: ClipState) -> impl IntoView {
     let dataset = s.detail.with_value(|d| state_words(&from_dataset(d)));
     let chips = move || {
         let risk = l.state.with(|st| st.risk_objects.clone());
-        s.window.get().map(|w| {
-            w.scores
-                .iter()
+        s.window.get().map(|_| {
+            s.objects()
+                .into_iter()
                 .enumerate()
-                .map(|(i, sc)| {
-                    let t = sc.track;
+                .map(|(i, t)| {
                     let on = risk.contains(&t);
                     view! {
                         <button class="chip" class:on=on data-testid="risk-chip" data-track=t.0 prop:disabled=!s.can_review

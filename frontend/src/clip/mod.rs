@@ -15,7 +15,7 @@ mod timeline;
 mod whatif;
 
 use causeway_core::TrackId;
-use causeway_core::api::{ClipDetail, ClipKey, ClipList, WindowScores};
+use causeway_core::api::{ClipDetail, ClipKey, ClipList, TrackInfo, WindowScores};
 use leptos::prelude::*;
 use leptos::task::spawn_local;
 
@@ -75,13 +75,18 @@ impl ClipState {
             None => format!("object {track}"),
         }
     }
-    /// The objects of the current window, in the chart's (and the number keys') order.
+    /// The objects of the current window in the one order every panel shares (see
+    /// [`window_objects`]); reactive on the window.
+    pub fn objects(&self) -> Vec<TrackId> {
+        self.window.with(|w| self.objects_of(w.as_ref()))
+    }
+    /// The same, read without subscribing (for key handlers).
     pub fn window_tracks(&self) -> Vec<TrackId> {
-        self.window.with_untracked(|w| {
-            w.as_ref()
-                .map(|w| w.scores.iter().map(|s| s.track).collect())
-                .unwrap_or_default()
-        })
+        self.window.with_untracked(|w| self.objects_of(w.as_ref()))
+    }
+    fn objects_of(&self, w: Option<&WindowScores>) -> Vec<TrackId> {
+        w.map(|w| self.detail.with_value(|d| window_objects(&d.tracks, w)))
+            .unwrap_or_default()
     }
     pub fn toggle_removed(&self, track: TrackId) {
         self.removed.update(|r| {
@@ -93,6 +98,28 @@ impl ClipState {
             }
         });
     }
+}
+
+/// The objects of window `w`, in the one order the chart's slots, the number keys, the label
+/// chips and the what-if list share: the objects the server scored, in its order, then the
+/// objects of the window's last frame it did not score, by track number.
+///
+/// Why not the scores alone: the pixel-attention baseline's causality test removes only the
+/// objects its attention covers, so its windows have objects without a score. A reviewer must
+/// still be able to label them, and remove them in a what-if; and appending them keeps the
+/// keys of the scored objects what they are for every other model.
+pub fn window_objects(tracks: &[TrackInfo], w: &WindowScores) -> Vec<TrackId> {
+    let mut objects: Vec<TrackId> = w.scores.iter().map(|s| s.track).collect();
+    let end = w.window.end_frame;
+    let mut untested: Vec<TrackId> = tracks
+        .iter()
+        .filter(|t| t.boxes.iter().any(|b| b.frame == end))
+        .map(|t| t.id)
+        .filter(|id| !objects.contains(id))
+        .collect();
+    untested.sort();
+    objects.extend(untested);
+    objects
 }
 
 /// The window the chart shows at `frame`: the one ending there, else the nearest earlier one,
@@ -330,4 +357,62 @@ fn ModelPicker(s: ClipState) -> impl IntoView {
         </select>
     }
     .into_any()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use causeway_core::Category;
+    use causeway_core::dataset::TrackBox;
+    use causeway_core::inference::{TrackScore, WindowRef};
+
+    fn track(id: u32, frames: &[u32]) -> TrackInfo {
+        TrackInfo {
+            id: TrackId(id),
+            category: Category::Pedestrian,
+            boxes: frames
+                .iter()
+                .map(|&frame| TrackBox {
+                    frame,
+                    bbox: [0.0, 0.0, 10.0, 10.0],
+                    visibility: 1.0,
+                })
+                .collect(),
+        }
+    }
+
+    fn window(end_frame: u32, scored: &[u32]) -> WindowScores {
+        WindowScores {
+            window: WindowRef { end_frame, len: 3 },
+            factual_p_go: 0.2,
+            scores: scored
+                .iter()
+                .map(|&t| TrackScore {
+                    track: TrackId(t),
+                    p_go_removed: 0.5,
+                })
+                .collect(),
+            risk_object: None,
+            abstaining_risk_object: None,
+        }
+    }
+
+    #[test]
+    fn objects_a_method_left_unscored_follow_the_scored_ones_so_every_panel_can_reach_them() {
+        // Tracks 2, 9, 5 are in the last frame (frame 4); 7 left before it. The method scored
+        // 9 and 2, in that order.
+        let tracks = [
+            track(2, &[2, 3, 4]),
+            track(7, &[2, 3]),
+            track(9, &[4]),
+            track(5, &[3, 4]),
+        ];
+        let ids = |v: Vec<TrackId>| v.into_iter().map(|t| t.0).collect::<Vec<_>>();
+        assert_eq!(ids(window_objects(&tracks, &window(4, &[9, 2]))), [9, 2, 5]);
+        // A method that scores every object keeps exactly its order (the keys do not move).
+        assert_eq!(
+            ids(window_objects(&tracks, &window(4, &[5, 9, 2]))),
+            [5, 9, 2]
+        );
+    }
 }

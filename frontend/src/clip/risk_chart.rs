@@ -2,7 +2,9 @@
 //! object removed; a solid black line at the factual P(go) ("Go (no intervention)"); a thin
 //! dashed line at the 0.5 threshold; axis 0–1. With a what-if removal set active, the chart is
 //! the same picture of the world without those objects: the line is P(go | set removed) and
-//! each bar P(go | set and that object removed), all as the server computed them.
+//! each bar P(go | set and that object removed), all as the server computed them. An object
+//! the method did not test (the pixel-attention baseline's causality test) keeps its slot,
+//! drawn empty and named in a note: a missing number must never read as "no effect".
 
 use causeway_core::TrackId;
 use leptos::prelude::*;
@@ -20,25 +22,42 @@ fn y(p: f64) -> f64 {
     TOP + (1.0 - p.clamp(0.0, 1.0)) * (H - TOP - BOTTOM)
 }
 
-/// A bar: the object, and its P(go) (`None` when it is itself removed).
+/// What one object's slot of the chart shows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Slot {
+    /// P(go) with this object removed (on top of the what-if set, if any).
+    PGo(f32),
+    /// The object is itself in the what-if removal set.
+    Removed,
+    /// The method did not test this object (the pixel-attention baseline's causality test
+    /// removes only what its attention covers): no number exists, so none is drawn.
+    Untested,
+}
+
+/// A slot: the object, and what the chart shows for it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Bar {
     pub track: TrackId,
-    pub p_go: Option<f32>,
+    pub slot: Slot,
 }
 
-/// What the chart shows now: its bars, the line, and whether the numbers are still coming.
+/// What the chart shows now: one slot per object of the window (in [`ClipState::objects`]'s
+/// order, which the number keys share), the line, and whether the numbers are still coming.
 pub fn chart_numbers(s: ClipState) -> Option<(Vec<Bar>, f32, bool)> {
     let window = s.window.get()?;
+    let objects = s.objects();
     let removed = s.removed.get();
     // The stored single removals: what the chart shows with nothing removed, and meanwhile.
     let stored_bars = || {
-        window
-            .scores
+        objects
             .iter()
-            .map(|sc| Bar {
-                track: sc.track,
-                p_go: Some(sc.p_go_removed),
+            .map(|&track| Bar {
+                track,
+                slot: window
+                    .scores
+                    .iter()
+                    .find(|sc| sc.track == track)
+                    .map_or(Slot::Untested, |sc| Slot::PGo(sc.p_go_removed)),
             })
             .collect()
     };
@@ -47,14 +66,18 @@ pub fn chart_numbers(s: ClipState) -> Option<(Vec<Bar>, f32, bool)> {
     }
     match s.whatif.get() {
         WhatIf::Ready(r) if r.removed == removed && r.window_end == window.window.end_frame => {
-            let bars = window
-                .scores
+            let bars = objects
                 .iter()
-                .map(|sc| Bar {
-                    track: sc.track,
-                    p_go: (!removed.contains(&sc.track))
-                        .then(|| r.bars.iter().find(|(t, _)| *t == sc.track).map(|(_, p)| *p))
-                        .flatten(),
+                .map(|&track| Bar {
+                    track,
+                    slot: if removed.contains(&track) {
+                        Slot::Removed
+                    } else {
+                        r.bars
+                            .iter()
+                            .find(|(t, _)| *t == track)
+                            .map_or(Slot::Untested, |(_, p)| Slot::PGo(*p))
+                    },
                 })
                 .collect();
             Some((bars, r.base.p_go, false))
@@ -98,8 +121,8 @@ pub fn RiskChart(s: ClipState) -> impl IntoView {
                 let name = s.track_name(track);
                 let hovered = hover == Some(track);
                 let key = if i < 9 { format!("{}", i + 1) } else { String::new() };
-                match b.p_go {
-                    Some(p) => {
+                match b.slot {
+                    Slot::PGo(p) => {
                         let top = y(p as f64);
                         view! {
                             <g class="bar" class:hover=hovered data-testid="risk-bar" data-track=track.0 data-p-go=format!("{p:.6}")
@@ -113,7 +136,18 @@ pub fn RiskChart(s: ClipState) -> impl IntoView {
                         }
                         .into_any()
                     }
-                    None => view! {
+                    Slot::Untested => view! {
+                        <g class="bar off" data-testid="untested-slot" data-track=track.0
+                            on:mouseenter=move |_| s.hover.set(Some(track)) on:mouseleave=move |_| s.hover.set(None)>
+                            <title>{format!("{name}: not tested — this method removes only the objects its attention covers")}</title>
+                            <rect x=x y=y(1.0) width=bw height=y(0.0) - y(1.0) fill="none" stroke=colour stroke-dasharray="1 3" />
+                            <text x=x + bw / 2.0 y=y(0.75) class="tick" text-anchor="middle" transform=format!("rotate(-90 {} {})", x + bw / 2.0, y(0.75))>"not tested"</text>
+                            <text x=x + bw / 2.0 y=H - BOTTOM + 13.0 class="tick" text-anchor="middle">{track.0}</text>
+                            <text x=x + bw / 2.0 y=H - BOTTOM + 25.0 class="key" text-anchor="middle">{key}</text>
+                        </g>
+                    }
+                    .into_any(),
+                    Slot::Removed => view! {
                         <g class="bar off" data-testid="risk-bar" data-track=track.0 data-removed="true"
                             on:mouseenter=move |_| s.hover.set(Some(track)) on:mouseleave=move |_| s.hover.set(None)>
                             <title>{format!("{name}: removed in this what-if")}</title>
@@ -157,19 +191,14 @@ pub fn RiskChart(s: ClipState) -> impl IntoView {
             )
         })
     };
-    // Objects of the window's last frame without a score (only the pixel-attention baseline
-    // leaves some untested; the attention selector's weights cover every object).
+    // Named in words too, so that an empty slot never reads as "no effect".
     let untested = move || {
-        let w = s.window.get()?;
-        let end = w.window.end_frame;
-        let missing: Vec<TrackId> = s.detail.with_value(|d| {
-            d.tracks
-                .iter()
-                .filter(|t| t.boxes.iter().any(|b| b.frame == end))
-                .map(|t| t.id)
-                .filter(|id| !w.scores.iter().any(|sc| sc.track == *id))
-                .collect()
-        });
+        let (bars, _, _) = chart_numbers(s)?;
+        let missing: Vec<TrackId> = bars
+            .iter()
+            .filter(|b| b.slot == Slot::Untested)
+            .map(|b| b.track)
+            .collect();
         crate::caption::untested_note(&missing)
             .map(|note| view! { <p class="note" data-testid="untested">{note}</p> })
     };

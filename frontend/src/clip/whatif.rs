@@ -65,6 +65,9 @@ pub fn run(s: ClipState) {
             return;
         };
         s.whatif.set(WhatIf::Computing);
+        // Every object of the window, untested ones included: a what-if is the reviewer's
+        // own question, and the server answers it for any object.
+        let objects = s.window_tracks();
         let model = model.clone();
         spawn_local(async move {
             let url = format!("/api/clips/{id}/interventions");
@@ -83,21 +86,17 @@ pub fn run(s: ClipState) {
                 let mut bars = Vec::new();
                 let mut all_cached = base.cached;
                 let mut elapsed = base.elapsed_ms;
-                for sc in window
-                    .scores
-                    .iter()
-                    .filter(|sc| !removed.contains(&sc.track))
-                {
+                for &track in objects.iter().filter(|t| !removed.contains(t)) {
                     if generation.try_get_value() != Some(mine) {
                         break;
                     }
                     let mut set = removed.clone();
-                    set.push(sc.track);
+                    set.push(track);
                     set.sort();
                     let r = ask(set).await?;
                     all_cached &= r.cached;
                     elapsed += r.elapsed_ms;
-                    bars.push((sc.track, r.p_go));
+                    bars.push((track, r.p_go));
                 }
                 Ok::<_, api::ApiError>(WhatIfResult {
                     removed: removed.clone(),
@@ -153,12 +152,11 @@ pub fn WhatIfPanel(s: ClipState) -> impl IntoView {
             .into_any();
     }
     let toggles = move || {
-        s.window.get().map(|w| {
-            w.scores
-                .iter()
+        s.window.get().map(|_| {
+            s.objects()
+                .into_iter()
                 .enumerate()
-                .map(|(i, sc)| {
-                    let t = sc.track;
+                .map(|(i, t)| {
                     let colour = s.colour(t);
                     view! {
                         <label class="toggle" class:hover=move || s.hover.get() == Some(t)
