@@ -13,9 +13,11 @@ use super::{ClipState, WhatIf};
 use crate::format::percent;
 
 const W: f64 = 330.0;
-const H: f64 = 230.0;
+const H: f64 = 252.0;
 const LEFT: f64 = 44.0;
-const TOP: f64 = 14.0;
+/// Room above the plot for its legend (the line's label and the threshold's), so that neither
+/// label can land on a bar's value.
+const TOP: f64 = 36.0;
 const BOTTOM: f64 = 36.0;
 
 fn y(p: f64) -> f64 {
@@ -172,9 +174,12 @@ pub fn RiskChart(s: ClipState) -> impl IntoView {
                 <text x="8" y=y(0.5) class="axis" text-anchor="middle" transform=format!("rotate(-90 8 {})", y(0.5))>"P(go | object removed)"</text>
                 {bars_view}
                 <line x1=LEFT y1=y(threshold) x2=W - 4.0 y2=y(threshold) stroke="#555" stroke-width="1" stroke-dasharray="4 3" />
-                <text x=W - 6.0 y=y(threshold) - 3.0 class="tick" text-anchor="end">{format!("threshold {threshold}")}</text>
                 <line x1=LEFT y1=ly x2=W - 4.0 y2=ly stroke="#000" stroke-width="2.5" data-testid="go-line" data-p-go=format!("{line:.6}") />
-                <text x=LEFT + 4.0 y=if ly < TOP + 12.0 { ly + 12.0 } else { ly - 4.0 } class="go-label">{format!("{line_label}: {}", percent(line as f64))}</text>
+                // The legend: what the black line is (and its value), and the dashed one.
+                <line x1=LEFT y1="9" x2=LEFT + 16.0 y2="9" stroke="#000" stroke-width="2.5" />
+                <text x=LEFT + 20.0 y="13" class="go-label">{format!("{line_label}: {}", percent(line as f64))}</text>
+                <line x1=LEFT y1="23" x2=LEFT + 16.0 y2="23" stroke="#555" stroke-width="1" stroke-dasharray="4 3" />
+                <text x=LEFT + 20.0 y="26" class="tick">{format!("threshold {threshold}: above it, the driver goes")}</text>
                 <text x=(W + LEFT) / 2.0 y=H - 1.0 class="axis" text-anchor="middle">"object (track number; key)"</text>
             </svg>
         }
