@@ -10,7 +10,13 @@ py=${PYTHON:-models/.venv/bin/python}
 export OMP_WAIT_POLICY=PASSIVE
 mkdir -p "$dir/$name"
 cp "$run/config.json" "$run/log.jsonl" "$run/metrics.json" "$dir/$name/"
-[ -n "${5:-}" ] && cp "$5" "$dir/$name.time"
+if [ -n "${5:-}" ]; then
+  # GNU time writes its report after the training exits, a moment after metrics.json appears:
+  # wait for it rather than file an empty one.
+  for _ in $(seq 120); do [ -s "$5" ] && break; sleep 1; done
+  [ -s "$5" ] || { echo "collect_run.sh: $5 is still empty after 120 s" >&2; exit 1; }
+  cp "$5" "$dir/$name.time"
+fi
 "$py" -c "import json; m=json.load(open('$run/metrics.json')); json.dump(dict(m['val'], split='val'), open('$dir/$name.val.eval.json','w'), indent=2)"
 [ -f "$dir/$name.test.eval.json" ] || nice -n 19 "$py" -m causeway_train evaluate --run "$run" --data "$data" \
     --split test --json "$dir/$name.test.eval.json" >"${TMPDIR:-/tmp}/$name.test.log" 2>&1
