@@ -32,7 +32,9 @@ NAMES = {"paper": "Algorithm 1 as written (`--scheme paper`)",
          "bal_adamw_geo": "balanced holes + box geometry + AdamW",
          "cf_adamw_geo": "counterfactual + box geometry + AdamW, seed 0",
          "cf_adamw_geo_s1": "counterfactual + box geometry + AdamW, seed 1",
+         "paper_adamw_geo": "Algorithm 1 as written + box geometry + AdamW",
          "matched_adamw_geo": "leak-free matched holes + box geometry + AdamW",
+         "cf_roi1_adamw_geo": "counterfactual + box geometry + AdamW, object branch on stage 1 (`--roi-stage 1`)",
          "att_adamw_geo": "object-attention model, counterfactual + box geometry + AdamW (scored here by intervention)",
          "pixel_adamw": "pixel-level attention + causality test (Kim & Canny; AdamW, no intervention)"}
 # Runs of other variants than the reference's (baselines): shown, never picked as the reference.
