@@ -231,6 +231,8 @@ def main() -> None:
                       f"four scenarios): **{chosen}** "
                       f"({', '.join(f'{s} {100 * val_score(s):.1f}' for s in picked_from)})"
                       + ("" if chosen in schemes else " — it has no test evaluation in these tables (see the notes)")
+                      + ("" if not args.reference_run or chosen == args.reference_run else
+                         f"; the shipped model is the `{args.reference_run}` run, not this one — the notes say why")
                       + ". Everything below is test.", ""]
     lines += ["## Test split: summary", "",
               "Mean mAcc over the paper's four scenarios (and over all five), go/stop accuracy over every window, and "
