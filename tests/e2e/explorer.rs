@@ -75,6 +75,19 @@ async fn bars(b: &Browser) -> Result<Vec<(u32, Option<f32>)>> {
     Ok(out)
 }
 
+/// Waits until the label panel says the label is saved as `version`.
+async fn label_version_is(b: &Browser, version: u32, what: &str) -> Result<()> {
+    let want = version.to_string();
+    eventually!(what, {
+        Ok(b.wait_for("[data-testid=label-status]")
+            .await?
+            .attr("data-version")
+            .await?
+            .as_deref()
+            == Some(want.as_str()))
+    })
+}
+
 async fn post_intervention(
     b: &Browser,
     clip: i64,
@@ -384,14 +397,7 @@ async fn an_object_the_pixel_baseline_did_not_test_can_still_be_labelled_by_its_
     // Its number key comes right after the scored objects' keys.
     let key = (w.scores.len() + 1).to_string();
     b.press(&key, &format!("Digit{key}"), false).await?;
-    eventually!("the label is saved as version 1", {
-        Ok(b.wait_for("[data-testid=label-status]")
-            .await?
-            .attr("data-version")
-            .await?
-            .as_deref()
-            == Some("1"))
-    })?;
+    label_version_is(&b, 1, "the label is saved as version 1").await?;
     let after: ClipDetail = b.get_json(&format!("/api/clips/{}?{query}", d.id)).await?;
     let risk = after
         .label
@@ -430,14 +436,7 @@ async fn a_risk_object_set_by_clicking_a_box_survives_a_reload() -> Result<()> {
             vec![json!(track.0)],
         )
         .await?;
-    eventually!("the label is saved as version 1", {
-        Ok(b.wait_for("[data-testid=label-status]")
-            .await?
-            .attr("data-version")
-            .await?
-            .as_deref()
-            == Some("1"))
-    })?;
+    label_version_is(&b, 1, "the label is saved as version 1").await?;
     b.client.refresh().await?;
     let box_ = b
         .wait_for(&format!("[data-testid=frame-box][data-track='{track}']"))
@@ -483,15 +482,7 @@ async fn a_stale_edit_from_a_second_browser_session_shows_the_conflict() -> Resu
         .await?
         .click()
         .await?;
-    eventually!("the first session saved", {
-        Ok(first
-            .wait_for("[data-testid=label-status]")
-            .await?
-            .attr("data-version")
-            .await?
-            .as_deref()
-            == Some("1"))
-    })?;
+    label_version_is(&first, 1, "the first session saved").await?;
     // The second session still holds version 0: its edit is stale.
     second
         .wait_for(&format!("[data-testid=risk-chip][data-track='{b2}']"))
@@ -514,15 +505,7 @@ async fn a_stale_edit_from_a_second_browser_session_shows_the_conflict() -> Resu
         .await?
         .click()
         .await?;
-    eventually!("the overwrite is saved as version 2", {
-        Ok(second
-            .wait_for("[data-testid=label-status]")
-            .await?
-            .attr("data-version")
-            .await?
-            .as_deref()
-            == Some("2"))
-    })?;
+    label_version_is(&second, 2, "the overwrite is saved as version 2").await?;
     first.close().await?;
     second.close().await
 }

@@ -312,7 +312,7 @@ pub fn LabelPanel(s: ClipState) -> impl IntoView {
                             style:border-color=s.colour(t)
                             on:mouseenter=move |_| s.hover.set(Some(t)) on:mouseleave=move |_| s.hover.set(None)
                             on:click=move |ev: leptos::ev::MouseEvent| l.set_risk(t, ev.shift_key())>
-                            {format!("{} {}", i + 1, s.track_name(t))}
+                            {if i < 9 { format!("{} {}", i + 1, s.track_name(t)) } else { s.track_name(t) }}
                         </button>
                     }
                 })

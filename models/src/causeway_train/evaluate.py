@@ -280,8 +280,9 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
     contrast is the mean change of P(go) from the factual window when removing (mask and list)
     a risk object, a non-risk object, or nothing but a background hole drawn from the removal
     holes' own size/position distribution (`intervention.pool_decoy` over every object track
-    of the samples); and for the risk object the list-only and mask-only removals. Per window each is averaged over its objects first;
-    a window lacking a kind (no non-risk object, no hole that fits) is left out of that mean."""
+    of the samples); and for the risk object the list-only and mask-only removals. Per window
+    each is averaged over its objects first; a window lacking a kind (no non-risk object, no
+    hole that fits) is left out of that mean."""
     samples = risk_samples(windows)
     pool = [windows.scaled_boxes(windows.windows[i]) for i in samples if windows.windows[i].track_ids]
     hits, hits_list, total, chance = defaultdict(int), defaultdict(int), defaultdict(int), defaultdict(float)
