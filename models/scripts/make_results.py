@@ -36,7 +36,25 @@ NAMES = {"paper": "Algorithm 1 as written (`--scheme paper`)",
          "matched_adamw_geo": "leak-free matched holes + box geometry + AdamW",
          "cf_roi1_adamw_geo": "counterfactual + box geometry + AdamW, object branch on stage 1 (`--roi-stage 1`)",
          "att_adamw_geo": "object-attention model, counterfactual + box geometry + AdamW (scored here by intervention)",
-         "pixel_adamw": "pixel-level attention + causality test (Kim & Canny; AdamW, no intervention)"}
+         "pixel_adamw": "pixel-level attention + causality test (Kim & Canny; AdamW, no intervention)",
+         "no_twi_adamw_geo": "Table 2 ablation: object branch, no training with intervention (box geometry + AdamW)",
+         "conv_twi_adamw": "Table 2 ablation: no object branch, counterfactual training (AdamW)",
+         "conv_adamw": "Table 2 ablation: no object branch, no training with intervention (AdamW)",
+         "cf_feature_adamw_geo": "feature-map removal, trained for it (counterfactual + box geometry + AdamW)"}
+# Our retraining of the paper's Table 2 rows at the shipped recipe: (row, test evaluation
+# `STEM.test.eval.json` in the compared directory, the paper's row or None). "TwI" is our
+# counterfactual-supervised training with intervention. The RGB row is the conv row's trained
+# model scored with the RGB mask, as in the paper (section IV-C: one training, two operators).
+TABLE2_OURS = [
+    ("Partial CNN / RGB / no TwI", "conv_adamw_rgb", "Partial CNN / RGB / no TwI"),
+    ("Partial CNN / Conv / no TwI", "conv_adamw", "Partial CNN / Conv / no TwI"),
+    ("Partial CNN / RGB / TwI", "conv_twi_adamw_rgb", "Partial CNN / RGB / TwI"),
+    ("Partial CNN / Conv / TwI", "conv_twi_adamw", "Partial CNN / Conv / TwI"),
+    ("Partial CNN + Object / Conv / no TwI", "no_twi_adamw_geo", "Partial CNN + Object / Conv / no TwI"),
+    ("Partial CNN + Object / Conv / TwI (shipped)", "cf_adamw_geo",
+     "Partial CNN + Object / Conv / TwI (the paper's model)"),
+    ("Partial CNN + Object / feature-map removal / TwI (not a paper row)", "cf_feature_adamw_geo", None),
+]
 # Runs of other variants than the reference's (baselines): shown, never picked as the reference.
 REFERENCE_VARIANT = "partial_cnn_object"
 
@@ -260,6 +278,7 @@ def main() -> None:
                       f"above the first row in {len(wins)} of 4: {', '.join(wins) or 'none'}; first row {pct(ref_m4)}). "
                       + ("It does not clearly beat the first row."
                          if len(wins) < 4 else "It beats the first row in every scenario.")]
+    lines += table2_ours(cmp_dir)
     lines += ["", "## Test split: risk-object identification, mAcc %", ""] + risk_table(rows, "macc")
     same = all(abs(ev["risk"][sc]["acc_50"] - ev["risk"][sc]["macc"]) < 1e-12 for _, ev in rows for sc in SCENARIOS)
     if same:
@@ -300,6 +319,31 @@ def main() -> None:
               "+ causality test (41.9 / 21.5 / 34.6 / 62.7) are below the paper's model everywhere; random "
               "selection is 15.1 / 7.1 / 6.4 / 5.5 (mAcc against detections, not our top-1 expectation).", ""]
     Path(args.out).write_text("\n".join(lines) + "\n")
+
+
+def table2_ours(cmp_dir: Path) -> list[str]:
+    """Our retrained Table 2 rows beside the paper's (test split; the paper's numbers are HDD
+    mAcc against detections, so compare directions, not levels)."""
+    evals = {stem: json.loads((cmp_dir / f"{stem}.test.eval.json").read_text())
+             for _, stem, _ in TABLE2_OURS if (cmp_dir / f"{stem}.test.eval.json").exists()}
+    assert all(ev["split"] == "test" for ev in evals.values())
+    rows = [(label, stem, paper) for label, stem, paper in TABLE2_OURS if stem in evals]
+    if not rows:
+        return []
+    out = ["", "## Test split: the paper's Table 2 ablation, retrained at the shipped recipe", "",
+           "Each of our rows is a run above (same data, 2797 steps, seed 0, AdamW 0.01; box geometry only where "
+           "there is an object branch for it to join); TwI is counterfactual-supervised training with "
+           "intervention; an RGB row is its Conv row's model scored with the RGB mask (one training, two "
+           "operators, as in the paper). mAcc %, CV / CP / PV / C, ours then the paper's (HDD: compare "
+           "directions, not levels). Rows not listed were not retrained here.", "",
+           "| row | ours CV | CP | PV | C | mean | the paper's CV / CP / PV / C |",
+           "| --- | --- | --- | --- | --- | --- | --- |"]
+    for label, stem, paper in rows:
+        ev = evals[stem]["risk"]
+        ours = [ev[sc]["macc"] for sc in PAPER_SCENARIOS]
+        theirs = " / ".join(f"{v:.1f}" for v in PAPER_TABLE2[paper]) if paper else "–"
+        out.append(f"| {label} | " + " | ".join(pct(v) for v in ours) + f" | {pct(sum(ours) / 4)} | {theirs} |")
+    return out
 
 
 if __name__ == "__main__":

@@ -148,3 +148,32 @@ def test_the_pixel_attention_baseline_trains_and_tests_only_the_objects_it_atten
         tested = causality_tested(model, windows, i, "cpu")
         scores = rows[(windows.clips[w.clip].id, w.end)]["scores"]
         assert set(scores) == {w.track_ids[k] for k in range(len(w.track_ids)) if tested[k]}
+
+
+def test_the_feature_operator_scores_alike_from_one_encoder_pass_and_from_the_pixel_mask(tiny_dataset):
+    # evaluate.py removes on features from one encoder pass per window; a graph exported for the
+    # feature operator (and the training loop) gets the same removal as a pixel mask. A window's
+    # every removal, list-only removal and background hole must score the same both ways.
+    from causeway_train.evaluate import _intervene_on_features, _intervene_on_masks
+    from causeway_train.model import DrivingModel, ModelConfig
+    from causeway_train.variants import VARIANTS
+
+    torch.manual_seed(0)
+    cfg = ModelConfig(input_width=64, input_height=32, width=8, blocks=(1, 1, 1), hidden=12, roi_size=4,
+                      roi_channels=5, geometry=4, **VARIANTS["partial_cnn_object_feature"].model)
+    model = DrivingModel(cfg).eval()
+    ds = read_dataset(tiny_dataset, splits=("val",))
+    clips = ds.clips["val"]
+    windows = WindowSet(clips, cache_frames(clips, 64, 32, ds.manifest, "decode"), ds.manifest, 3, 64, 32)
+    compared, spread = 0, 0.0
+    for i, w in enumerate(windows.windows):
+        n = len(w.track_ids)
+        if n == 0:
+            continue
+        removals = [([], [])] + [([k], [k]) for k in range(n)] + [([], [0]), ([0], [])]
+        hole = windows.scaled_boxes(w)[:, 0] + np.array([3.0, 2.0, 3.0, 2.0], dtype=np.float32)
+        by_features = _intervene_on_features(model, windows, i, "cpu", removals, [hole])
+        by_masks = _intervene_on_masks(model, windows, i, "cpu", removals, [hole])
+        np.testing.assert_allclose(by_features, by_masks, rtol=0, atol=1e-5)
+        compared, spread = compared + 1, max(spread, float(np.ptp(by_features)))
+    assert compared >= 3 and spread > 1e-4  # the removals did change the answer

@@ -15,7 +15,8 @@ from causeway_train.variants import VARIANTS
 TINY = dict(input_width=64, input_height=32, width=8, blocks=(1, 1, 1), hidden=12, roi_size=4, roi_channels=5,
             fc=(16, 8, 4))
 EXPORTED = ["partial_cnn_object", "partial_cnn_object_attention", "pixel_attention", "partial_cnn_conv", "vanilla_cnn",
-            "partial_cnn_object+geometry"]  # +geometry: model v2's box geometry in the object branch
+            "partial_cnn_object+geometry",  # +geometry: model v2's box geometry in the object branch
+            "partial_cnn_object_feature"]
 MODELS_DIR = Path(__file__).resolve().parents[1]
 
 
@@ -38,7 +39,7 @@ def exported(tmp_path_factory):
         variant, _, extra = name.partition("+")
         over = {"geometry": 4} if extra == "geometry" else {}
         model = _trained_like(DrivingModel(ModelConfig(**{**TINY, **VARIANTS[variant].model, **over})))
-        split = variant == "partial_cnn_object"
+        split = variant in ("partial_cnn_object", "partial_cnn_object_feature")
         files = export_graphs(model, tmp_path_factory.mktemp(variant + extra), variant + extra, split=split)
         out[name] = (model, files)
     return out

@@ -4,6 +4,7 @@ import torch
 import torchvision
 
 from causeway_train.model import Backbone, DrivingModel, ModelConfig, load_torchvision_resnet, logits_of
+from causeway_train.intervention import box_pixels, erase_box
 from causeway_train.variants import VARIANTS
 
 TINY = dict(input_width=64, input_height=32, width=8, blocks=(1, 1, 1), hidden=12, roi_size=4, roi_channels=5,
@@ -25,10 +26,12 @@ def inputs(b: int, n: int, seed: int = 0, t: int = 3, h: int = 32, w: int = 64):
 
 
 # Every variant as the paper has it, with the object branch on a finer stage (pixel attention has
-# no object branch, and pools the last stage), and (for the
+# no object branch, and pools the last stage; the feature operator edits the last stage's map,
+# which the ego feature averages), and (for the
 # variants that have an object branch, which box geometry belongs to) with box geometry.
 SHAPES = [(name, 0, 0) for name in sorted(VARIANTS)] + [
-    (name, 1, 0) for name in sorted(VARIANTS) if VARIANTS[name].model.get("aggregation") != "pixel"] + [
+    (name, 1, 0) for name in sorted(VARIANTS)
+    if VARIANTS[name].model.get("aggregation") != "pixel" and VARIANTS[name].model.get("mask_mode") != "feature"] + [
     (name, 0, 6) for name in sorted(VARIANTS) if VARIANTS[name].model.get("use_objects", True)]
 
 
@@ -52,6 +55,32 @@ def test_every_variant_runs_forward_and_backward_and_every_parameter_gets_a_grad
         if n >= 2 or not (pname.startswith("decoder.obj") or pname.startswith("decoder.roi")
                           or pname.startswith("decoder.att") or pname.startswith("decoder.geometry")):
             assert p.grad.abs().sum() > 0, f"{pname} has an all-zero gradient"
+
+
+@pytest.mark.parametrize("box", [(10.3, 5.2, 29.7, 14.1), (-6.0, 20.5, 17.0, 40.0), (47.9, 0.0, 64.0, 0.4)])
+def test_a_feature_model_given_a_pixel_mask_zeroes_exactly_the_cells_the_engine_zeroes(box):
+    # Training feeds the feature operator the same erased pixel mask as conv-mask; inference
+    # (evaluate.py and the Rust engine) zeroes the cells floor(x1/s) .. ceil(x2/s) - 1 of the
+    # whole frame's map. Both must be one removal, or training teaches another operator.
+    model = tiny_model("partial_cnn_object_feature").eval()
+    s = model.cfg.feature_stride
+    frame = torch.randn(1, 3, 32, 64, generator=torch.Generator().manual_seed(3))
+    mask = np.ones((1, 1, 32, 64), dtype=np.float32)
+    erase_box(mask[0], box)
+    with torch.no_grad():
+        edited, ego = model.encoder(frame, torch.from_numpy(mask))
+        whole, _ = model.encoder(frame, torch.ones(1, 1, 32, 64))
+    r0, r1, c0, c1 = box_pixels(np.array(box) / s, 64 // s, 32 // s)
+    expected = whole.clone()
+    expected[..., r0:r1, c0:c1] = 0
+    assert 0 < (r1 - r0) * (c1 - c0) < expected[0, 0].numel()
+    torch.testing.assert_close(edited, expected, rtol=0, atol=0)
+    torch.testing.assert_close(ego, expected.mean(dim=(2, 3)), rtol=0, atol=1e-6)
+
+
+def test_the_feature_variant_trains_differently_from_the_reference_and_conv_and_rgb_rows_alike():
+    assert VARIANTS["partial_cnn_object_feature"].trains_like != VARIANTS["partial_cnn_object"].trains_like
+    assert VARIANTS["partial_cnn_rgb_twi"].trains_like == VARIANTS["partial_cnn_conv_twi"].trains_like
 
 
 @pytest.mark.parametrize("name", ["partial_cnn_object", "partial_cnn_object_attention"])

@@ -157,8 +157,18 @@ def intervene(model: DrivingModel, windows: WindowSet, i: int, device, removals:
     the first list in every frame, the second list's objects dropped — then each background
     hole track [T, 4] (input pixels, nothing dropped)."""
     model.eval()
-    if model.encoder.mask_mode == "feature":
+    # A PyTorch model removes on features from one encoder pass per window (cheaper than one per
+    # removal); a shipped graph exported for the feature operator does it from the pixel mask
+    # itself (model.py, Encoder._feature_removal: the same cells), so it takes the mask path.
+    if model.encoder.mask_mode == "feature" and isinstance(model, DrivingModel):
         return _intervene_on_features(model, windows, i, device, removals, decoys)
+    return _intervene_on_masks(model, windows, i, device, removals, decoys)
+
+
+@torch.no_grad()
+def _intervene_on_masks(model, windows: WindowSet, i: int, device, removals: list[tuple[list[int], list[int]]],
+                        decoys: list[np.ndarray]) -> np.ndarray:
+    """`intervene` through the model's own mask input: one encoder pass per removal and frame."""
     w = windows.windows[i]
     boxes = windows.scaled_boxes(w)  # [T, N, 4], input pixels
     frames = torch.from_numpy(np.ascontiguousarray(windows.frames_of(w)))

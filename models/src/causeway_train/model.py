@@ -62,7 +62,7 @@ from torch import nn
 from torchvision.ops import roi_align
 
 BACKBONES = ("partial", "vanilla")
-MASK_MODES = ("conv", "rgb")
+MASK_MODES = ("conv", "rgb", "feature")
 AGGREGATIONS = ("mean", "attention", "pixel")
 
 
@@ -72,7 +72,9 @@ class ModelConfig:
 
     backbone: str = "partial"  # "partial" convolutions or "vanilla" ones (Table 2, first column)
     # "conv": the mask enters the partial convolutions; "rgb": the masked pixels are zeroed in
-    # the (normalised) image and the convolutions see an all-ones mask (Table 2, "Mask").
+    # the (normalised) image and the convolutions see an all-ones mask (Table 2, "Mask");
+    # "feature": the encoder sees the whole image and a removed box zeroes the cells of the
+    # feature map it touches (the engine's `feature` operator, docs/model-contract.md).
     mask_mode: str = "conv"
     use_objects: bool = True  # the object branch ("Partial CNN + Object")
     # "mean" message passing (the paper), object "attention" (Wang et al. 2018), or the
@@ -108,6 +110,9 @@ class ModelConfig:
             raise ValueError(f"model config: aggregation {self.aggregation!r} is not one of {AGGREGATIONS}")
         if self.backbone == "vanilla" and self.mask_mode == "conv":
             raise ValueError("model config: a vanilla CNN has no mask input; use mask_mode 'rgb'")
+        if self.mask_mode == "feature" and (self.roi_stage or self.aggregation == "pixel"):
+            raise ValueError("model config: the feature operator edits the last stage's map, which the "
+                             "ego feature averages; it needs roi_stage 0 and no pixel attention")
         if self.aggregation == "attention" and not self.use_objects:
             raise ValueError("model config: attention aggregates objects; it needs use_objects")
         if self.aggregation == "pixel" and self.use_objects:
@@ -296,6 +301,8 @@ class Encoder(nn.Module):
         self.mask_mode = cfg.mask_mode
 
     def forward(self, frame: torch.Tensor, mask: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        if self.mask_mode == "feature":
+            return self._feature_removal(frame, mask)
         if self.mask_mode == "rgb":
             # "RGB mask": the removed pixels become 0 (the mean colour after normalisation)
             # and the convolutions are told nothing is missing.
@@ -303,6 +310,19 @@ class Encoder(nn.Module):
             mask = torch.ones_like(mask)
         last, feature_map = self.backbone(frame, mask, self.cfg.roi_source)
         return feature_map, last.mean(dim=(2, 3))
+
+    def _feature_removal(self, frame: torch.Tensor, mask: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The `feature` operator, given as the same pixel mask as the others: the backbone sees
+        the whole frame; a cell of the last map [B,C,h,w] is zeroed when any pixel of its s×s
+        patch is masked, which for an erased box is exactly the engine's cells (columns
+        floor(x1/s) .. ceil(x2/s) - 1, rows likewise); the ego feature is the edited map's mean.
+        With an all-ones mask (the split encoder graph, whose output the engine edits itself)
+        this is the plain encoder."""
+        last, _ = self.backbone(frame, torch.ones_like(mask), self.cfg.roi_source)
+        s = self.cfg.feature_stride
+        keep = -F.max_pool2d(-mask, kernel_size=s, stride=s)  # [B,1,h,w]: min over each s×s patch
+        last = last * keep
+        return last, last.mean(dim=(2, 3))
 
 
 class Decoder(nn.Module):

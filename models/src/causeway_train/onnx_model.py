@@ -2,8 +2,9 @@
 `python -m causeway_train evaluate --onnx models/causeway-synth-v2.onnx` scores the shipped
 model with exactly the preprocessing, sample rule and interventions of a trained run (the
 ONNX initialisers do not map back onto the PyTorch state dict: the exporter folds LSTM biases
-and some batch-norm terms). Only the convolution-mask operator the graph was exported with
-can be evaluated this way (`mask_mode` "conv" for a partial CNN)."""
+and some batch-norm terms). Only the removal operator the graph was exported with can be
+evaluated this way (the card's `removal_operator`: "conv" for the shipped partial CNN, "feature"
+for a model trained for the feature operator, whose graph zeroes the masked cells itself)."""
 
 from __future__ import annotations
 

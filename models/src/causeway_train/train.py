@@ -189,8 +189,9 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
     loader_gen = torch.Generator().manual_seed(tc.seed)
     loader = DataLoader(train_set, batch_size=tc.batch_size, shuffle=True, collate_fn=collate,
                         generator=loader_gen, num_workers=0, drop_last=len(train_set) > tc.batch_size)
-    # A partial CNN trained with intervention removes with the convolution mask (paper IV-C).
-    train_mode = "conv" if cfg.backbone == "partial" else "rgb"
+    # A partial CNN trained with intervention removes with the convolution mask (paper IV-C);
+    # a model made for the feature operator is trained with the removal it will be asked.
+    train_mode = "feature" if cfg.mask_mode == "feature" else ("conv" if cfg.backbone == "partial" else "rgb")
     start = time.time()
     deadline = start + tc.max_minutes * 60 if tc.max_minutes else None
     step, windows_seen, stopped_early, train_seconds = 0, 0, False, 0.0

@@ -24,9 +24,11 @@ class Variant:
 
     @property
     def trains_like(self) -> str:
-        """Variants that differ only in the inference operator train identically."""
+        """Variants that differ only in the inference operator (rgb or conv) train identically;
+        the feature operator is also a training-time removal, so it is part of the training."""
         m = dict(self.model)
-        m.pop("mask_mode", None)
+        if m.get("mask_mode") != "feature":
+            m.pop("mask_mode", None)
         return f"{sorted(m.items())}|{self.intervention}"
 
 
@@ -49,6 +51,10 @@ VARIANTS: dict[str, Variant] = {
                 "Partial CNN + Object / Convolution / no TwI"),
         Variant(REFERENCE, {"mask_mode": "conv", "use_objects": True}, True,
                 "Partial CNN + Object / Convolution / TwI (ours, the reference)"),
+        # Not a Table 2 row: the engine's cheap `feature` operator (one encoder pass per window,
+        # the map's cells zeroed), trained with that same removal.
+        Variant("partial_cnn_object_feature", {"mask_mode": "feature", "use_objects": True}, True,
+                "Partial CNN + Object / feature-map removal / TwI"),
         Variant("partial_cnn_object_attention",
                 {"mask_mode": "conv", "use_objects": True, "aggregation": "attention"}, True,
                 "object-level attention (Table 3 baseline), Partial CNN + Object, TwI"),
