@@ -40,7 +40,8 @@ NAMES = {"paper": "Algorithm 1 as written (`--scheme paper`)",
          "no_twi_adamw_geo": "Table 2 ablation: object branch, no training with intervention (box geometry + AdamW)",
          "conv_twi_adamw": "Table 2 ablation: no object branch, counterfactual training (AdamW)",
          "conv_adamw": "Table 2 ablation: no object branch, no training with intervention (AdamW)",
-         "cf_feature_adamw_geo": "feature-map removal, trained for it (counterfactual + box geometry + AdamW)"}
+         "cf_feature_adamw_geo": "feature-map removal, trained for it (counterfactual + box geometry + AdamW)",
+         "cf_feature_adamw_geo_s1": "feature-map removal, trained for it, seed 1 (2 torch threads)"}
 # Our retraining of the paper's Table 2 rows at the shipped recipe: (row, test evaluation
 # `STEM.test.eval.json` in the compared directory, the paper's row or None). "TwI" is our
 # counterfactual-supervised training with intervention. The RGB row is the conv row's trained
