@@ -122,7 +122,7 @@ def test_the_pixel_attention_baseline_trains_and_tests_only_the_objects_it_atten
     """Kim & Canny's baseline as the paper re-implements it: trained end to end without
     intervention, then each window's attended objects (and only those) are masked out of the
     RGB input in turn; the scene's cause frees the ego."""
-    from causeway_train.evaluate import causality_tested, evaluate, risk_samples
+    from causeway_train.evaluate import causality_tested, evaluate, intervene, risk_samples
 
     data = write_tiny_dataset(tmp_path / "data", clips=40, frames=6, seed=5)
     run = tmp_path / "run"
@@ -146,8 +146,11 @@ def test_the_pixel_attention_baseline_trains_and_tests_only_the_objects_it_atten
     for i in samples:
         w = windows.windows[i]
         tested = causality_tested(model, windows, i, "cpu")
-        scores = rows[(windows.clips[w.clip].id, w.end)]["scores"]
-        assert set(scores) == {w.track_ids[k] for k in range(len(w.track_ids)) if tested[k]}
+        row = rows[(windows.clips[w.clip].id, w.end)]
+        assert set(row["scores"]) == {w.track_ids[k] for k in range(len(w.track_ids)) if tested[k]}
+        # Its factual P(go) comes from the pass that gives the attention maps: the same number
+        # as the batched intervention call's factual entry.
+        assert abs(row["factual_p_go"] - float(intervene(model, windows, i, "cpu", [([], [])], [])[0])) < 1e-5
 
 
 def test_the_feature_operator_scores_alike_from_one_encoder_pass_and_from_the_pixel_mask(tiny_dataset):

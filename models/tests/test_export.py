@@ -91,6 +91,22 @@ def test_the_pixel_attention_card_names_its_output_and_its_causality_test(export
     assert card["removal_operator"] == "rgb"
 
 
+def test_an_attention_graph_read_through_onnx_model_returns_its_attention_as_pytorch_does(exported):
+    # evaluate --onnx filters the pixel baseline's causality test by the graph's attention maps,
+    # so the ONNX wrapper must hand them over in DrivingModel's (logits, attention) shape.
+    from causeway_train.onnx_model import OnnxModel
+
+    for name in ("pixel_attention", "partial_cnn_object_attention"):
+        model, files = exported[name]
+        write_card(model, files, files["monolithic"].stem, {"variant": name}, None, None)
+        ex = example_inputs(model, b=2, n=3)
+        logits, attention = OnnxModel(files["monolithic"])(*ex.values())
+        with torch.no_grad():
+            want_logits, want_attention = model(*ex.values())
+        assert torch.allclose(logits, want_logits, atol=1e-4), name
+        assert attention.shape == want_attention.shape and torch.allclose(attention, want_attention, atol=1e-4), name
+
+
 def test_a_batch_of_one_window_without_objects_runs_in_onnxruntime(exported):
     for name, (model, files) in exported.items():
         sess = ort.InferenceSession(str(files["monolithic"]), providers=["CPUExecutionProvider"])

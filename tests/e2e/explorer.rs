@@ -321,14 +321,14 @@ async fn a_what_if_toggle_changes_the_bars_to_the_servers_numbers() -> Result<()
         let off = shown.iter().any(|(t, p)| *t == removed && p.is_none());
         Ok((line - base.p_go).abs() < 1e-4 && bars_ok && off && shown.len() == w.scores.len())
     })?;
-    let result = b
-        .wait_for("[data-testid=whatif-result]")
-        .await?
-        .text()
-        .await?;
+    let shown = b.wait_for("[data-testid=whatif-result]").await?;
+    let result = shown.text().await?;
+    let model = shown.attr("title").await?.unwrap_or_default();
     ensure!(
-        result.contains(&format!("Removed {removed}")) && result.contains(base.operator.as_str()),
-        "the result names the set and operator: {result:?}"
+        result.contains(&format!("Without {removed}: P(go)"))
+            && result.contains(base.operator.as_str())
+            && model.contains(&base.model.name),
+        "the result names the set, the operator and (in its tooltip) the model: {result:?} / {model:?}"
     );
     b.wait_for("[data-testid=whatif-history] li").await?;
     b.screenshot("07-whatif").await?;

@@ -187,9 +187,14 @@ pub fn WhatIfPanel(s: ClipState) -> impl IntoView {
             } else {
                 format!("computed by the model in {:.0} ms", r.elapsed_ms)
             };
+            // Two short lines, the answer first; the provenance under it names the operator
+            // (the model's name is in the tooltip and the page header).
             view! {
-                <span data-testid="whatif-result">
-                    {format!("Removed {} · {} · {}: P(go) {} (was {}) — {source}", set_words(&r.removed), r.base.model.name, r.base.operator.as_str(), percent(r.base.p_go as f64), percent(r.base.factual_p_go as f64))}
+                <span data-testid="whatif-result" title=format!("model {}", r.base.model.name)>
+                    <strong>{format!("Without {}: P(go) {}", set_words(&r.removed), percent(r.base.p_go as f64))}</strong>
+                    {format!(" (was {})", percent(r.base.factual_p_go as f64))}
+                    <br />
+                    <span class="meta">{format!("{} · {source}", r.base.operator.as_str())}</span>
                 </span>
             }
             .into_any()
@@ -203,19 +208,37 @@ pub fn WhatIfPanel(s: ClipState) -> impl IntoView {
             </div>
             <div class="toggles">{toggles}</div>
             <div class="whatif-status">{status}</div>
+            // The sets tried, as one wrapping row of chips (the panel's height is bounded, and a
+            // list of sentences ran past its bottom edge); each chip's tooltip says it in full.
             <Show when=move || s.tried.with(|t| !t.is_empty())>
-                <ol class="tried" data-testid="whatif-history">
-                    {move || s.tried.get().into_iter().map(|t| {
-                        let set = t.removed.clone();
-                        let end = t.window_end;
-                        view! {
-                            <li><button class="link" on:click=move |_| {
-                                s.frame.set(end);
-                                s.removed.set(set.clone());
-                            }>{format!("without {} @ frame {}: {}{}", set_words(&t.removed), end + 1, percent(t.p_go as f64), if t.cached { " (cached)" } else { "" })}</button></li>
-                        }
-                    }).collect_view()}
-                </ol>
+                <div class="tried-row">
+                    <span class="meta">"Tried:"</span>
+                    <ol class="tried" data-testid="whatif-history">
+                        {move || s.tried.get().into_iter().map(|t| {
+                            let set = t.removed.clone();
+                            let end = t.window_end;
+                            let mine = t.removed.clone();
+                            let current = move || {
+                                s.removed.with(|r| *r == mine)
+                                    && s.window.with(|w| w.as_ref().map(|w| w.window.end_frame) == Some(end))
+                            };
+                            let full = format!(
+                                "P(go) without {} at frame {}: {}{}",
+                                set_words(&t.removed),
+                                end + 1,
+                                percent(t.p_go as f64),
+                                if t.cached { " (from the cache)" } else { "" }
+                            );
+                            let short = format!("−{} (frame {}): {}", set_words(&t.removed), end + 1, percent(t.p_go as f64));
+                            view! {
+                                <li class:current=current><button class="link" title=full on:click=move |_| {
+                                    s.frame.set(end);
+                                    s.removed.set(set.clone());
+                                }>{short}</button></li>
+                            }
+                        }).collect_view()}
+                    </ol>
+                </div>
             </Show>
         </div>
     }

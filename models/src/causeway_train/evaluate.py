@@ -246,8 +246,9 @@ def attended(attention: np.ndarray, boxes: np.ndarray, stride: int,
 
 
 @torch.no_grad()
-def pixel_attention_maps(model: DrivingModel, windows: WindowSet, i: int, device) -> np.ndarray:
-    """The pixel-attention model's maps [T, h, w] on window i as it is (nothing removed)."""
+def pixel_attention_factual(model: DrivingModel, windows: WindowSet, i: int, device) -> tuple[float, np.ndarray]:
+    """The pixel-attention model on window i as it is (nothing removed), in one pass:
+    (P(go), its attention maps [T, h, w])."""
     w = windows.windows[i]
     item = {"frames": torch.from_numpy(np.ascontiguousarray(windows.frames_of(w))),
             "masks": torch.ones(windows.t, 1, windows.height, windows.width),
@@ -256,18 +257,23 @@ def pixel_attention_maps(model: DrivingModel, windows: WindowSet, i: int, device
     batch = collate([item])
     out = model(normalise(batch["frames"].to(device)), batch["masks"].to(device), batch["boxes"].to(device),
                 batch["obj_valid"].to(device))
-    return out[1][0].cpu().numpy()
+    p_go = float(torch.softmax(logits_of(out), dim=1)[0, 0])
+    return p_go, out[1][0].cpu().numpy()
 
 
-def causality_tested(model: DrivingModel, windows: WindowSet, i: int, device) -> np.ndarray:
+def causality_tested(model: DrivingModel, windows: WindowSet, i: int, device,
+                     maps: np.ndarray | None = None) -> np.ndarray:
     """bool [N]: the objects of window i that go to the causality test. Every object for the
     intervention models; for pixel attention those its last frame's map attends (`attended`),
-    or every object when it attends none (a filter that leaves nothing would answer nothing)."""
+    or every object when it attends none (a filter that leaves nothing would answer nothing).
+    `maps` [T, h, w]: the window's attention maps when the caller already has them."""
     n = len(windows.windows[i].track_ids)
     if model.cfg.aggregation != "pixel" or n == 0:
         return np.ones(n, dtype=bool)
+    if maps is None:
+        _, maps = pixel_attention_factual(model, windows, i, device)
     last_boxes = windows.scaled_boxes(windows.windows[i])[-1]  # [N, 4]
-    keep = attended(pixel_attention_maps(model, windows, i, device)[-1], last_boxes, model.cfg.feature_stride)
+    keep = attended(maps[-1], last_boxes, model.cfg.feature_stride)
     return keep if keep.any() else np.ones(n, dtype=bool)
 
 
@@ -311,10 +317,18 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
         # [factual] + n full removals + n list-only removals + the risk objects' mask-only ones
         removals = ([([k], [k]) for k in range(n)] + [([], [k]) for k in range(n)]
                     + [([k], []) for k in risk_idx])
-        p = intervene(model, windows, i, device, [([], [])] + removals, [hole] if hole is not None else [])
+        holes = [hole] if hole is not None else []
+        maps = None
+        if model.cfg.aggregation == "pixel":
+            # Its factual pass also gives the attention maps the causality test filters by.
+            factual_p_go, maps = pixel_attention_factual(model, windows, i, device)
+            rest = intervene(model, windows, i, device, removals, holes) if removals or holes else []
+            p = np.concatenate([[factual_p_go], rest]).astype(np.float32)
+        else:
+            p = intervene(model, windows, i, device, [([], [])] + removals, holes)
         factual, full, list_all = float(p[0]), p[1: 1 + n], p[1 + n: 1 + 2 * n]
         list_only, mask_only = list_all[risk_idx], p[1 + 2 * n: 1 + 2 * n + len(risk_idx)]
-        tested = causality_tested(model, windows, i, device)  # [N]
+        tested = causality_tested(model, windows, i, device, maps)  # [N]
         ranked = np.where(tested, full, -np.inf)  # untested objects cannot be picked
         scores = {w.track_ids[k]: float(full[k]) for k in range(n) if tested[k]}
         results[(clip.id, w.end)] = scores

@@ -25,7 +25,8 @@ class _Encoder:
 
 
 class OnnxModel:
-    """`model(frames, masks, boxes, obj_valid) -> logits [B, 2]` through ONNX Runtime, with
+    """`model(frames, masks, boxes, obj_valid) -> logits [B, 2]` (with the attention as a
+    second output for the attention variants, as DrivingModel) through ONNX Runtime, with
     the `cfg`, `encoder.mask_mode` and `eval()` that `evaluate.py` uses."""
 
     def __init__(self, graph: Path | str, threads: int = 2):
@@ -49,6 +50,11 @@ class OnnxModel:
         if self.encoder.mask_mode != self.card.get("removal_operator", "conv"):
             raise ValueError(f"the ONNX graph removes with {self.card.get('removal_operator')!r} only")
         feeds = dict(zip(self.inputs, (frames, masks, boxes, obj_valid)))
-        (logits, *_) = self.session.run(None, {k: np.ascontiguousarray(v.numpy(), dtype=np.float32)
-                                              for k, v in feeds.items()})
-        return torch.from_numpy(logits)
+        outputs = self.session.run(None, {k: np.ascontiguousarray(v.numpy(), dtype=np.float32)
+                                          for k, v in feeds.items()})
+        # The same shape as DrivingModel's output: logits, or (logits, attention) for the
+        # attention variants (export.output_names), so `logits_of` and the causality test
+        # read either.
+        if len(outputs) == 1:
+            return torch.from_numpy(outputs[0])
+        return torch.from_numpy(outputs[0]), torch.from_numpy(outputs[1])
