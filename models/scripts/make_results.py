@@ -41,12 +41,15 @@ NAMES = {"paper": "Algorithm 1 as written (`--scheme paper`)",
          "conv_twi_adamw": "Table 2 ablation: no object branch, counterfactual training (AdamW)",
          "conv_adamw": "Table 2 ablation: no object branch, no training with intervention (AdamW)",
          "cf_feature_adamw_geo": "feature-map removal, trained for it (counterfactual + box geometry + AdamW)",
-         "cf_feature_adamw_geo_s1": "feature-map removal, trained for it, seed 1 (2 torch threads)"}
+         "cf_feature_adamw_geo_s1": "feature-map removal, trained for it, seed 1 (2 torch threads)",
+         "vanilla_adamw": "Table 2 ablation: vanilla CNN, RGB removal, no training with intervention (AdamW)",
+         "cf_adamw": "counterfactual + AdamW, no box geometry (separates the optimiser from the geometry)"}
 # Our retraining of the paper's Table 2 rows at the shipped recipe: (row, test evaluation
 # `STEM.test.eval.json` in the compared directory, the paper's row or None). "TwI" is our
 # counterfactual-supervised training with intervention. The RGB row is the conv row's trained
 # model scored with the RGB mask, as in the paper (section IV-C: one training, two operators).
 TABLE2_OURS = [
+    ("Vanilla CNN / RGB / no TwI", "vanilla_adamw", "Vanilla CNN / RGB / no TwI"),
     ("Partial CNN / RGB / no TwI", "conv_adamw_rgb", "Partial CNN / RGB / no TwI"),
     ("Partial CNN / Conv / no TwI", "conv_adamw", "Partial CNN / Conv / no TwI"),
     ("Partial CNN / RGB / TwI", "conv_twi_adamw_rgb", "Partial CNN / RGB / TwI"),
@@ -109,6 +112,30 @@ def risk_table(rows: list[tuple[str, dict]], key: str) -> list[str]:
         out.append("| largest box in the last frame (no model; top-1) | " + " | ".join(
             pct(lb.get(s, {}).get("top1")) for s in SCENARIOS) + " |")
     out.append("| samples (windows) | " + " | ".join(str(first.get(s, {}).get("windows", 0)) for s in SCENARIOS) + " |")
+    return out
+
+
+HEIGHT_BUCKETS = ["<8", "8-16", "16-32", ">=32"]  # evaluate.HEIGHT_BUCKETS
+
+
+def height_table(rows: list[tuple[str, dict]]) -> list[str]:
+    """Top-1 by the cause's box height (input pixels, last frame) in the two crossing
+    scenarios, for the rows whose evaluation has the breakdown (`top1_by_height`)."""
+    have = [(label, ev) for label, ev in rows if "top1_by_height" in ev["risk"].get("all", {})]
+    if not have:
+        return []
+    scen = ["crossing_vehicle", "crossing_pedestrian"]
+    out = ["", "## Test split: top-1 by the cause's size", "",
+           "Top-1 % (samples) by the height of the ground-truth cause's box in the window's last frame, in input "
+           "pixels, for the two crossing scenarios: where the small-cause failures sit.", "",
+           "| model | " + " | ".join(f"{s}, {b} px" for s in scen for b in HEIGHT_BUCKETS) + " |",
+           "| --- |" + " --- |" * (len(scen) * len(HEIGHT_BUCKETS))]
+    for label, ev in have:
+        cells = []
+        for s in scen:
+            by = ev["risk"].get(s, {}).get("top1_by_height", {})
+            cells += [f"{pct(by[b]['top1'])} ({by[b]['windows']})" if b in by else "–" for b in HEIGHT_BUCKETS]
+        out.append(f"| {label} | " + " | ".join(cells) + " |")
     return out
 
 
@@ -287,6 +314,7 @@ def main() -> None:
                       "tracks: a wrong pick never overlaps a risk box by IoU > 0.5); the JSON files hold all three."]
     else:
         lines += ["", "## Test split: Acc@0.5 %", ""] + risk_table(rows, "acc_50")
+    lines += height_table(rows)
     lines += ["", "## Test split: go/stop accuracy %", ""] + go_stop_table(rows)
     lines += ["", "## Test split: causal contrast", ""] + contrast_table(rows)
     if args.notes:

@@ -71,6 +71,20 @@ def test_a_tiny_model_learns_a_trivially_learnable_scene_and_sees_its_cause(tmp_
     assert risk["windows"] >= 10 and risk["top1"] >= 0.8 > risk["random_top1"]
     assert contrast["d_risk"] > 0.3
     assert abs(contrast["d_nonrisk"]) < 0.1 and abs(contrast["d_background"]) < 0.1
+    # The breakdown by the cause's height partitions the samples: every sample's cause has a
+    # box in its last frame, so the buckets add up to the windows and to the top-1.
+    by_height = risk["top1_by_height"]
+    assert set(by_height) <= {"<8", "8-16", "16-32", ">=32"}
+    assert sum(b["windows"] for b in by_height.values()) == risk["windows"]
+    hits = sum(b["top1"] * b["windows"] for b in by_height.values())
+    assert abs(hits / risk["windows"] - risk["top1"]) < 1e-9
+
+
+def test_a_cause_falls_in_the_height_bucket_its_box_height_names():
+    from causeway_train.evaluate import height_bucket
+
+    assert [height_bucket(h) for h in (0.5, 7.99, 8, 15.9, 16, 31.9, 32, 170)] == \
+        ["<8", "<8", "8-16", "8-16", "16-32", "16-32", ">=32", ">=32"]
 
 
 def test_training_is_deterministic_for_a_seed(tiny_dataset, tmp_path):

@@ -285,6 +285,17 @@ def risk_scores(model: DrivingModel, windows: WindowSet, i: int, device) -> np.n
     return intervene(model, windows, i, device, [([k], [k]) for k in range(n)], [])
 
 
+# Buckets of the ground-truth cause's box height (input pixels) in a sample's last frame: where
+# the model's answers fail by the cause's size. Edges 8, 16 and 32 px.
+HEIGHT_EDGES = (8, 16, 32)
+HEIGHT_BUCKETS = ("<8", "8-16", "16-32", ">=32")
+
+
+def height_bucket(height: float) -> str:
+    """The `top1_by_height` bucket of a box `height` input pixels tall."""
+    return HEIGHT_BUCKETS[sum(height >= edge for edge in HEIGHT_EDGES)]
+
+
 CONTRAST_KEYS = ("factual", "d_risk", "d_nonrisk", "d_background", "d_risk_list_only", "d_risk_mask_only")
 
 
@@ -302,6 +313,7 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
     samples = risk_samples(windows)
     pool = [windows.scaled_boxes(windows.windows[i]) for i in samples if windows.windows[i].track_ids]
     hits, hits_list, total, chance = defaultdict(int), defaultdict(int), defaultdict(int), defaultdict(float)
+    by_height: dict[str, dict[str, list[int]]] = defaultdict(lambda: defaultdict(lambda: [0, 0]))  # [hits, samples]
     sums: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     results: dict[tuple[str, int], dict[int, float]] = {}
     rows = []
@@ -312,7 +324,8 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
         n = len(w.track_ids)
         ok, rand = 0, 0.0
         rng = np.random.default_rng([seed, i])
-        hole = pool_decoy(pool, windows.scaled_boxes(w), rng)
+        boxes = windows.scaled_boxes(w)  # [T, N, 4], input pixels
+        hole = pool_decoy(pool, boxes, rng)
         risk_idx = [k for k in range(n) if w.track_ids[k] in risk]
         # [factual] + n full removals + n list-only removals + the risk objects' mask-only ones
         removals = ([([k], [k]) for k in range(n)] + [([], [k]) for k in range(n)]
@@ -346,7 +359,13 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
                   "d_background": [float(p[-1]) - factual] if hole is not None else [],
                   "d_risk_list_only": [float(v) - factual for v in list_only],
                   "d_risk_mask_only": [float(v) - factual for v in mask_only]}
+        # The cause's height in the last frame (the tallest member of a multi-cause set).
+        heights = [float(boxes[-1, k, 3] - boxes[-1, k, 1]) for k in risk_idx if boxes[-1, k, 3] > boxes[-1, k, 1]]
         for key in (clip.scenario, "all"):
+            if n and heights:
+                tally = by_height[key][height_bucket(max(heights))]
+                tally[0] += ok
+                tally[1] += 1
             hits[key] += ok
             hits_list[key] += ok_list
             total[key] += 1
@@ -357,7 +376,10 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
     acc = acc_tally(windows.clips, results, windows.t)
     risk_out = {k: {"top1": hits[k] / total[k], "top1_list_only": hits_list[k] / total[k],
                     "random_top1": chance[k] / total[k], "windows": total[k],
-                    "acc_50": acc[k]["acc_50"], "acc_75": acc[k]["acc_75"], "macc": acc[k]["macc"]}
+                    "acc_50": acc[k]["acc_50"], "acc_75": acc[k]["acc_75"], "macc": acc[k]["macc"],
+                    # top-1 by the cause's box height in the last frame, input pixels
+                    "top1_by_height": {b: {"top1": hit / n_b, "windows": n_b}
+                                       for b, (hit, n_b) in sorted(by_height[k].items(), key=lambda kv: HEIGHT_BUCKETS.index(kv[0]))}}
                 for k in sorted(total)}
     contrast = {k: {**{name: (float(np.mean(sums[k][name])) if sums[k][name] else None) for name in CONTRAST_KEYS},
                     "windows": total[k]} for k in sorted(total)}
