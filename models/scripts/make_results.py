@@ -125,12 +125,18 @@ def height_table(rows: list[tuple[str, dict]]) -> list[str]:
     if not have:
         return []
     scen = ["crossing_vehicle", "crossing_pedestrian"]
+    short = {"crossing_vehicle": "CV", "crossing_pedestrian": "CP"}
     out = ["", "## Test split: top-1 by the cause's size", "",
            "Top-1 % (samples) by the height of the ground-truth cause's box in the window's last frame, in input "
            "pixels, for the two crossing scenarios: where the small-cause failures sit.", "",
-           "| model | " + " | ".join(f"{s}, {b} px" for s in scen for b in HEIGHT_BUCKETS) + " |",
+           "| model | " + " | ".join(f"{short[s]} {b} px" for s in scen for b in HEIGHT_BUCKETS) + " |",
            "| --- |" + " --- |" * (len(scen) * len(HEIGHT_BUCKETS))]
-    for label, ev in have:
+    # The model-free largest-box pick over the same samples (any evaluation that has it: the
+    # samples are the split's, not the model's).
+    largest = next((ev["risk_largest_box"] for _, ev in rows
+                    if "top1_by_height" in ev.get("risk_largest_box", {}).get("all", {})), None)
+    table = have + ([("largest box in the last frame (no model)", {"risk": largest})] if largest else [])
+    for label, ev in table:
         cells = []
         for s in scen:
             by = ev["risk"].get(s, {}).get("top1_by_height", {})

@@ -78,6 +78,9 @@ def test_a_tiny_model_learns_a_trivially_learnable_scene_and_sees_its_cause(tmp_
     assert sum(b["windows"] for b in by_height.values()) == risk["windows"]
     hits = sum(b["top1"] * b["windows"] for b in by_height.values())
     assert abs(hits / risk["windows"] - risk["top1"]) < 1e-9
+    # The model-free largest-box pick is broken down over the same samples, bucket for bucket.
+    largest = val["risk_largest_box"]["all"]["top1_by_height"]
+    assert {b: v["windows"] for b, v in largest.items()} == {b: v["windows"] for b, v in by_height.items()}
 
 
 def test_a_cause_falls_in_the_height_bucket_its_box_height_names():

@@ -296,6 +296,37 @@ def height_bucket(height: float) -> str:
     return HEIGHT_BUCKETS[sum(height >= edge for edge in HEIGHT_EDGES)]
 
 
+def cause_height(windows: WindowSet, i: int) -> float | None:
+    """The height (input pixels) of window i's ground-truth cause in its last frame: the
+    tallest member of a multi-cause set; None when no member has a box there."""
+    w = windows.windows[i]
+    risk = set(windows.clips[w.clip].risk_objects)
+    last = windows.scaled_boxes(w)[-1]  # [N, 4]
+    heights = [float(last[k, 3] - last[k, 1]) for k, track in enumerate(w.track_ids)
+               if track in risk and last[k, 3] > last[k, 1]]
+    return max(heights) if heights else None
+
+
+class HeightTally:
+    """top-1 hits and samples per (scenario or "all", height bucket)."""
+
+    def __init__(self):
+        self.counts: dict[str, dict[str, list[int]]] = defaultdict(lambda: defaultdict(lambda: [0, 0]))
+
+    def add(self, keys, height: float | None, ok: int) -> None:
+        if height is None:
+            return
+        for key in keys:
+            tally = self.counts[key][height_bucket(height)]
+            tally[0] += ok
+            tally[1] += 1
+
+    def of(self, key: str) -> dict:
+        """{bucket: {"top1", "windows"}} for one scenario, buckets in size order."""
+        return {b: {"top1": hits / n, "windows": n}
+                for b, (hits, n) in sorted(self.counts[key].items(), key=lambda kv: HEIGHT_BUCKETS.index(kv[0]))}
+
+
 CONTRAST_KEYS = ("factual", "d_risk", "d_nonrisk", "d_background", "d_risk_list_only", "d_risk_mask_only")
 
 
@@ -313,7 +344,7 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
     samples = risk_samples(windows)
     pool = [windows.scaled_boxes(windows.windows[i]) for i in samples if windows.windows[i].track_ids]
     hits, hits_list, total, chance = defaultdict(int), defaultdict(int), defaultdict(int), defaultdict(float)
-    by_height: dict[str, dict[str, list[int]]] = defaultdict(lambda: defaultdict(lambda: [0, 0]))  # [hits, samples]
+    by_height = HeightTally()
     sums: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     results: dict[tuple[str, int], dict[int, float]] = {}
     rows = []
@@ -359,13 +390,8 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
                   "d_background": [float(p[-1]) - factual] if hole is not None else [],
                   "d_risk_list_only": [float(v) - factual for v in list_only],
                   "d_risk_mask_only": [float(v) - factual for v in mask_only]}
-        # The cause's height in the last frame (the tallest member of a multi-cause set).
-        heights = [float(boxes[-1, k, 3] - boxes[-1, k, 1]) for k in risk_idx if boxes[-1, k, 3] > boxes[-1, k, 1]]
+        by_height.add((clip.scenario, "all"), cause_height(windows, i) if n else None, ok)
         for key in (clip.scenario, "all"):
-            if n and heights:
-                tally = by_height[key][height_bucket(max(heights))]
-                tally[0] += ok
-                tally[1] += 1
             hits[key] += ok
             hits_list[key] += ok_list
             total[key] += 1
@@ -378,8 +404,7 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
                     "random_top1": chance[k] / total[k], "windows": total[k],
                     "acc_50": acc[k]["acc_50"], "acc_75": acc[k]["acc_75"], "macc": acc[k]["macc"],
                     # top-1 by the cause's box height in the last frame, input pixels
-                    "top1_by_height": {b: {"top1": hit / n_b, "windows": n_b}
-                                       for b, (hit, n_b) in sorted(by_height[k].items(), key=lambda kv: HEIGHT_BUCKETS.index(kv[0]))}}
+                    "top1_by_height": by_height.of(k)}
                 for k in sorted(total)}
     contrast = {k: {**{name: (float(np.mean(sums[k][name])) if sums[k][name] else None) for name in CONTRAST_KEYS},
                     "windows": total[k]} for k in sorted(total)}
@@ -392,6 +417,7 @@ def largest_box_accuracy(windows: WindowSet) -> dict:
     model's top-1 a size prior alone explains."""
     hits = defaultdict(int)
     total = defaultdict(int)
+    by_height = HeightTally()
     for i in risk_samples(windows):
         w = windows.windows[i]
         clip = windows.clips[w.clip]
@@ -400,10 +426,12 @@ def largest_box_accuracy(windows: WindowSet) -> dict:
             last = w.boxes[-1]
             area = (last[:, 2] - last[:, 0]) * (last[:, 3] - last[:, 1])
             ok = int(w.track_ids[int(np.argmax(area))] in set(clip.risk_objects))
+        by_height.add((clip.scenario, "all"), cause_height(windows, i) if w.track_ids else None, ok)
         for key in (clip.scenario, "all"):
             hits[key] += ok
             total[key] += 1
-    return {k: {"top1": hits[k] / total[k], "windows": total[k]} for k in sorted(total)}
+    return {k: {"top1": hits[k] / total[k], "windows": total[k], "top1_by_height": by_height.of(k)}
+            for k in sorted(total)}
 
 
 def evaluate(model: DrivingModel, windows: WindowSet, device, mask_mode: str | None = None,
