@@ -131,7 +131,7 @@ pub fn RiskChart(s: ClipState) -> impl IntoView {
                                 on:mouseenter=move |_| s.hover.set(Some(track)) on:mouseleave=move |_| s.hover.set(None)>
                                 <title>{format!("{name}: P(go) {} with it removed", percent(p as f64))}</title>
                                 <rect x=x y=top width=bw height=(y(0.0) - top).max(0.5) fill=colour stroke=if hovered { "#000" } else { "none" } stroke-width="2" />
-                                <text x=x + bw / 2.0 y=top - 3.0 class="value" text-anchor="middle">{format!("{:.2}", p)}</text>
+                                <text x=x + bw / 2.0 y=top - 3.0 class="value" text-anchor="middle">{bar_value(p, slot)}</text>
                                 <text x=x + bw / 2.0 y=H - BOTTOM + 13.0 class="tick" text-anchor="middle">{track.0}</text>
                                 <text x=x + bw / 2.0 y=H - BOTTOM + 25.0 class="key" text-anchor="middle">{key}</text>
                             </g>
@@ -213,5 +213,29 @@ pub fn RiskChart(s: ClipState) -> impl IntoView {
             {body}
             {untested}
         </figure>
+    }
+}
+
+/// A bar's P(go) as printed above it: two decimals, without the leading zero when the slots
+/// are too narrow for four characters side by side (".10", as statistics tables write it).
+fn bar_value(p: f32, slot: f64) -> String {
+    let full = format!("{p:.2}");
+    if slot < 28.0 {
+        full.trim_start_matches('0').to_owned()
+    } else {
+        full
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bar_value;
+
+    #[test]
+    fn a_bar_value_drops_its_leading_zero_only_when_the_slots_are_narrow() {
+        assert_eq!(bar_value(0.104, 40.0), "0.10");
+        assert_eq!(bar_value(0.104, 24.0), ".10");
+        assert_eq!(bar_value(1.0, 24.0), "1.00");
+        assert_eq!(bar_value(0.0, 24.0), ".00");
     }
 }
