@@ -116,9 +116,6 @@ def risk_table(rows: list[tuple[str, dict]], key: str) -> list[str]:
     return out
 
 
-HEIGHT_BUCKETS = ["<8", "8-16", "16-32", ">=32"]  # evaluate.HEIGHT_BUCKETS
-
-
 def height_table(rows: list[tuple[str, dict]]) -> list[str]:
     """Top-1 by the cause's box height (input pixels, last frame) in the two crossing
     scenarios, for the rows whose evaluation has the breakdown (`top1_by_height`)."""
@@ -127,11 +124,13 @@ def height_table(rows: list[tuple[str, dict]]) -> list[str]:
         return []
     scen = ["crossing_vehicle", "crossing_pedestrian"]
     short = {"crossing_vehicle": "CV", "crossing_pedestrian": "CP"}
+    # The buckets as evaluate.py writes them, smallest first: every bucket any row has.
+    buckets = list(dict.fromkeys(b for _, ev in have for b in ev["risk"]["all"]["top1_by_height"]))
     out = ["", "## Test split: top-1 by the cause's size", "",
            "Top-1 % (samples) by the height of the ground-truth cause's box in the window's last frame, in input "
            "pixels, for the two crossing scenarios: where the small-cause failures sit.", "",
-           "| model | " + " | ".join(f"{short[s]} {b} px" for s in scen for b in HEIGHT_BUCKETS) + " |",
-           "| --- |" + " --- |" * (len(scen) * len(HEIGHT_BUCKETS))]
+           "| model | " + " | ".join(f"{short[s]} {b} px" for s in scen for b in buckets) + " |",
+           "| --- |" + " --- |" * (len(scen) * len(buckets))]
     # The model-free largest-box pick over the same samples (any evaluation that has it: the
     # samples are the split's, not the model's).
     largest = next((ev["risk_largest_box"] for _, ev in rows
@@ -141,7 +140,7 @@ def height_table(rows: list[tuple[str, dict]]) -> list[str]:
         cells = []
         for s in scen:
             by = ev["risk"].get(s, {}).get("top1_by_height", {})
-            cells += [f"{pct(by[b]['top1'])} ({by[b]['windows']})" if b in by else "–" for b in HEIGHT_BUCKETS]
+            cells += [f"{pct(by[b]['top1'])} ({by[b]['windows']})" if b in by else "–" for b in buckets]
         out.append(f"| {label} | " + " | ".join(cells) + " |")
     return out
 

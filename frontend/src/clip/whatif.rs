@@ -215,13 +215,7 @@ pub fn WhatIfPanel(s: ClipState) -> impl IntoView {
                     <span class="meta">"Tried:"</span>
                     <ol class="tried" data-testid="whatif-history">
                         {move || s.tried.get().into_iter().map(|t| {
-                            let set = t.removed.clone();
                             let end = t.window_end;
-                            let mine = t.removed.clone();
-                            let current = move || {
-                                s.removed.with(|r| *r == mine)
-                                    && s.window.with(|w| w.as_ref().map(|w| w.window.end_frame) == Some(end))
-                            };
                             let full = format!(
                                 "P(go) without {} at frame {}: {}{}",
                                 set_words(&t.removed),
@@ -230,6 +224,11 @@ pub fn WhatIfPanel(s: ClipState) -> impl IntoView {
                                 if t.cached { " (from the cache)" } else { "" }
                             );
                             let short = format!("−{} (frame {}): {}", set_words(&t.removed), end + 1, percent(t.p_go as f64));
+                            let set = t.removed.clone();
+                            let current = move || {
+                                s.removed.with(|r| *r == t.removed)
+                                    && s.window.with(|w| w.as_ref().map(|w| w.window.end_frame) == Some(end))
+                            };
                             view! {
                                 <li class:current=current><button class="link" title=full on:click=move |_| {
                                     s.frame.set(end);

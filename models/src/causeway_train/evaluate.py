@@ -296,14 +296,12 @@ def height_bucket(height: float) -> str:
     return HEIGHT_BUCKETS[sum(height >= edge for edge in HEIGHT_EDGES)]
 
 
-def cause_height(windows: WindowSet, i: int) -> float | None:
-    """The height (input pixels) of window i's ground-truth cause in its last frame: the
-    tallest member of a multi-cause set; None when no member has a box there."""
-    w = windows.windows[i]
-    risk = set(windows.clips[w.clip].risk_objects)
-    last = windows.scaled_boxes(w)[-1]  # [N, 4]
-    heights = [float(last[k, 3] - last[k, 1]) for k, track in enumerate(w.track_ids)
-               if track in risk and last[k, 3] > last[k, 1]]
+def cause_height(track_ids: list[int], risk: set[int], last_boxes: np.ndarray) -> float | None:
+    """The height of a window's ground-truth cause in its last frame (`last_boxes` [N, 4], input
+    pixels, in `track_ids` order): the tallest member of a multi-cause set; None when no member
+    has a box there."""
+    heights = [float(last_boxes[k, 3] - last_boxes[k, 1]) for k, track in enumerate(track_ids)
+               if track in risk and last_boxes[k, 3] > last_boxes[k, 1]]
     return max(heights) if heights else None
 
 
@@ -390,7 +388,7 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
                   "d_background": [float(p[-1]) - factual] if hole is not None else [],
                   "d_risk_list_only": [float(v) - factual for v in list_only],
                   "d_risk_mask_only": [float(v) - factual for v in mask_only]}
-        by_height.add((clip.scenario, "all"), cause_height(windows, i) if n else None, ok)
+        by_height.add((clip.scenario, "all"), cause_height(w.track_ids, risk, boxes[-1]), ok)
         for key in (clip.scenario, "all"):
             hits[key] += ok
             hits_list[key] += ok_list
@@ -426,7 +424,8 @@ def largest_box_accuracy(windows: WindowSet) -> dict:
             last = w.boxes[-1]
             area = (last[:, 2] - last[:, 0]) * (last[:, 3] - last[:, 1])
             ok = int(w.track_ids[int(np.argmax(area))] in set(clip.risk_objects))
-        by_height.add((clip.scenario, "all"), cause_height(windows, i) if w.track_ids else None, ok)
+        by_height.add((clip.scenario, "all"),
+                      cause_height(w.track_ids, set(clip.risk_objects), windows.scaled_boxes(w)[-1]), ok)
         for key in (clip.scenario, "all"):
             hits[key] += ok
             total[key] += 1
