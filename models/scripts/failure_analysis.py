@@ -1,0 +1,150 @@
+"""Where an intervention model fails, read from a causeway SQLite store after `causeway infer`.
+
+Usage: models/.venv/bin/python models/scripts/failure_analysis.py --db fresh.db [--split test]
+           [--model NAME ...] [--operator conv-mask]
+
+Prints, per model (default: every intervention model with stored results):
+
+1. For each object scenario and each height of the cause, in pixels of the 180-row source
+   frame (so that models of different input sizes are bucketed alike; /1.875 is the height at a
+   160x96 input): how many stop windows, the model's top-1, the median factual P(go), the median
+   ΔP(go) when the cause is removed and the median of the largest ΔP(go) a bystander's removal
+   gives. A miss with a small cause ΔP says the model does not see the cause; a miss with a
+   large bystander ΔP says it blames the wrong thing.
+2. False alarms in clips with no risk object, split by what stopped the ego (`clips.cause`:
+   traffic_light, stop_sign, none), by the rule of `core/src/metrics.rs` (a window is flagged
+   when its factual P(go) <= 0.5 and some present track's removal gives P(go) > 0.5), and the
+   category of the flagged tracks.
+
+Why a script and not `causeway evaluate`: these are questions about one benchmark's failure
+modes (which heights, which lights), for the model notes; the product's metrics stay in
+`core/src/metrics.rs`. It reads the store with the standard library's sqlite3 and nothing else.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sqlite3
+import statistics
+from collections import Counter, defaultdict
+
+THRESHOLD = 0.5  # the engine's FlagRule::Intervention threshold (server/src/engine/engine.rs)
+BUCKETS = ((0, 15, "<15"), (15, 30, "15-30"), (30, 60, "30-60"), (60, 1e9, ">=60"))
+
+
+def bucket(height: float) -> str:
+    return next(name for lo, hi, name in BUCKETS if lo <= height < hi)
+
+
+def window_scores(db: sqlite3.Connection, sha: str, operator: str, clip: int) -> dict[int, dict[str, float]]:
+    """{window_end: {removed key: P(go)}} for one clip; '' is the factual pass."""
+    out: dict[int, dict[str, float]] = defaultdict(dict)
+    for end, removed, p in db.execute(
+        "SELECT window_end, removed, p_go FROM results WHERE clip = ? AND model_sha256 = ? AND operator = ?",
+        (clip, sha, operator),
+    ):
+        out[end][removed] = p
+    return out
+
+
+def singles(scores: dict[str, float]) -> dict[int, float]:
+    """The single-track removals of one window: {track: P(go | track removed)}."""
+    return {int(k): v for k, v in scores.items() if k and "," not in k}
+
+
+def median(xs: list[float]) -> str:
+    return f"{statistics.median(xs):+.3f}" if xs else "—"
+
+
+def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: str) -> None:
+    clips = db.execute(
+        "SELECT id, scenario, cause, labelled_start, labelled_end FROM clips WHERE split = ?", (split,)
+    ).fetchall()
+    risk: dict[int, set[int]] = defaultdict(set)
+    for clip, track in db.execute("SELECT clip, track_id FROM risk_objects"):
+        risk[clip].add(track)
+    category = {(c, t): k for c, t, k in db.execute("SELECT clip, track_id, category FROM tracks")}
+
+    rows: dict[tuple[str, str], dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+    fa_windows: Counter[str] = Counter()
+    fa_flagged: Counter[str] = Counter()
+    fa_categories: Counter[str] = Counter()
+    for clip, scenario, cause, start, end in clips:
+        behaviour = dict(db.execute("SELECT frame_index, behaviour FROM frames WHERE clip = ?", (clip,)))
+        for window_end, scores in window_scores(db, sha, operator, clip).items():
+            removals = singles(scores)
+            factual = scores.get("")
+            if factual is None or not removals:
+                continue
+            if not risk[clip]:
+                fa_windows[cause] += 1
+                flagged = [t for t, p in removals.items() if factual <= THRESHOLD and p > THRESHOLD]
+                if flagged:
+                    fa_flagged[cause] += 1
+                    fa_categories.update(category[(clip, t)] for t in flagged)
+                continue
+            if start is None or not start <= window_end <= end or behaviour.get(window_end) != "stop":
+                continue
+            causes = [t for t in risk[clip] if t in removals]
+            if not causes:
+                continue
+            heights = {
+                t: y2 - y1
+                for t, y1, y2 in db.execute(
+                    "SELECT track_id, y1, y2 FROM boxes WHERE clip = ? AND frame_index = ?", (clip, window_end)
+                )
+            }
+            cause_height = max(heights.get(t, 0.0) for t in causes)
+            row = rows[(scenario, bucket(cause_height))]
+            pick = max(removals, key=removals.get)
+            row["hit"].append(float(pick in risk[clip]))
+            row["factual"].append(factual)
+            row["d_cause"].append(max(removals[t] for t in causes) - factual)
+            others = [p for t, p in removals.items() if t not in risk[clip]]
+            if others:
+                row["d_bystander"].append(max(others) - factual)
+
+    print(f"\n## {name} ({operator}, {split} split)\n")
+    print("| scenario | cause height (source px) | stop windows | top-1 | median P(go) | "
+          "median ΔP cause | median max ΔP bystander |")
+    print("|---|---|---|---|---|---|---|")
+    order = {b[2]: i for i, b in enumerate(BUCKETS)}
+    for (scenario, b) in sorted(rows, key=lambda k: (k[0], order[k[1]])):
+        r = rows[(scenario, b)]
+        n = len(r["hit"])
+        print(f"| {scenario} | {b} | {n} | {100 * sum(r['hit']) / n:.1f} % | "
+              f"{statistics.median(r['factual']):.3f} | {median(r['d_cause'])} | {median(r['d_bystander'])} |")
+    print("\n| no-risk clips by cause | windows | flagged | FA |")
+    print("|---|---|---|---|")
+    for cause in sorted(fa_windows):
+        w, f = fa_windows[cause], fa_flagged[cause]
+        print(f"| {cause} | {w} | {f} | {100 * f / w:.1f} % |")
+    print(f"\nflagged tracks by category: {dict(fa_categories)}")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--db", required=True)
+    p.add_argument("--split", default="test", choices=["train", "val", "test"])
+    p.add_argument("--model", action="append", help="model name (repeatable); default every one with results")
+    p.add_argument("--operator", default="conv-mask", choices=["conv-mask", "rgb-mask", "feature"])
+    args = p.parse_args()
+    db = sqlite3.connect(f"file:{args.db}?mode=ro", uri=True)
+    models = db.execute(
+        "SELECT m.name, m.sha256 FROM models m WHERE EXISTS "
+        "(SELECT 1 FROM results r WHERE r.model_sha256 = m.sha256 AND r.operator = ? AND r.removed <> '') "
+        "ORDER BY m.name", (args.operator,)
+    ).fetchall()
+    if args.model:
+        known = {n for n, _ in models}
+        missing = [m for m in args.model if m not in known]
+        if missing:
+            raise SystemExit(f"failure_analysis: no {args.operator} removal results for {missing} in {args.db}; "
+                             f"models with results: {sorted(known)}")
+        models = [(n, s) for n, s in models if n in args.model]
+    for name, sha in models:
+        analyse(db, name, sha, args.operator, args.split)
+
+
+if __name__ == "__main__":
+    main()
