@@ -8,9 +8,10 @@ Prints, per model (default: every intervention model with stored results):
 1. For each object scenario and each height of the cause, in pixels of the 180-row source
    frame (so that models of different input sizes are bucketed alike; /1.875 is the height at a
    160x96 input): how many stop windows, the model's top-1, the median factual P(go), the median
-   ΔP(go) when the cause is removed and the median of the largest ΔP(go) a bystander's removal
-   gives. A miss with a small cause ΔP says the model does not see the cause; a miss with a
-   large bystander ΔP says it blames the wrong thing.
+   ΔP(go) when the cause is removed, the median of the largest ΔP(go) a bystander's removal
+   gives, and how far the cause's box centre moves sideways over the window (source px). A
+   miss with a small cause ΔP says the model does not see the cause; a miss with a large
+   bystander ΔP says it blames the wrong thing.
 2. False alarms in clips with no risk object, split by what stopped the ego (`clips.cause`:
    traffic_light, stop_sign, none), by the rule of `core/src/metrics.rs` (a window is flagged
    when its factual P(go) <= 0.5 and some present track's removal gives P(go) > 0.5), and the
@@ -36,14 +37,16 @@ def bucket(height: float) -> str:
     return next(name for lo, hi, name in BUCKETS if lo <= height < hi)
 
 
-def window_scores(db: sqlite3.Connection, sha: str, operator: str, clip: int) -> dict[int, dict[str, float]]:
-    """{window_end: {removed key: P(go)}} for one clip; '' is the factual pass."""
-    out: dict[int, dict[str, float]] = defaultdict(dict)
-    for end, removed, p in db.execute(
-        "SELECT window_end, removed, p_go FROM results WHERE clip = ? AND model_sha256 = ? AND operator = ?",
+def window_scores(db: sqlite3.Connection, sha: str, operator: str, clip: int
+                  ) -> dict[tuple[int, int], dict[str, float]]:
+    """{(window_end, window_len): {removed key: P(go)}} for one clip; '' is the factual pass."""
+    out: dict[tuple[int, int], dict[str, float]] = defaultdict(dict)
+    for end, length, removed, p in db.execute(
+        "SELECT window_end, window_len, removed, p_go FROM results "
+        "WHERE clip = ? AND model_sha256 = ? AND operator = ?",
         (clip, sha, operator),
     ):
-        out[end][removed] = p
+        out[(end, length)][removed] = p
     return out
 
 
@@ -71,7 +74,14 @@ def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: s
     fa_categories: Counter[str] = Counter()
     for clip, scenario, cause, start, end in clips:
         behaviour = dict(db.execute("SELECT frame_index, behaviour FROM frames WHERE clip = ?", (clip,)))
-        for window_end, scores in window_scores(db, sha, operator, clip).items():
+        centres = defaultdict(dict)  # track -> frame -> box centre x, source px
+        heights = defaultdict(dict)  # frame -> track -> box height, source px
+        for track, frame, x1, y1, x2, y2 in db.execute(
+            "SELECT track_id, frame_index, x1, y1, x2, y2 FROM boxes WHERE clip = ?", (clip,)
+        ):
+            centres[track][frame] = (x1 + x2) / 2
+            heights[frame][track] = y2 - y1
+        for (window_end, window_len), scores in window_scores(db, sha, operator, clip).items():
             removals = singles(scores)
             factual = scores.get("")
             if factual is None or not removals:
@@ -88,14 +98,11 @@ def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: s
             causes = [t for t in risk[clip] if t in removals]
             if not causes:
                 continue
-            heights = {
-                t: y2 - y1
-                for t, y1, y2 in db.execute(
-                    "SELECT track_id, y1, y2 FROM boxes WHERE clip = ? AND frame_index = ?", (clip, window_end)
-                )
-            }
-            cause_height = max(heights.get(t, 0.0) for t in causes)
-            row = rows[(scenario, bucket(cause_height))]
+            cause = max(causes, key=lambda t: heights[window_end].get(t, 0.0))
+            row = rows[(scenario, bucket(heights[window_end].get(cause, 0.0)))]
+            first = window_end - window_len + 1
+            if first in centres[cause] and window_end in centres[cause]:
+                row["motion"].append(abs(centres[cause][window_end] - centres[cause][first]))
             pick = max(removals, key=removals.get)
             row["hit"].append(float(pick in risk[clip]))
             row["factual"].append(factual)
@@ -106,14 +113,15 @@ def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: s
 
     print(f"\n## {name} ({operator}, {split} split)\n")
     print("| scenario | cause height (source px) | stop windows | top-1 | median P(go) | "
-          "median ΔP cause | median max ΔP bystander |")
-    print("|---|---|---|---|---|---|---|")
+          "median ΔP cause | median max ΔP bystander | median cause Δx over the window (source px) |")
+    print("|---|---|---|---|---|---|---|---|")
     order = {b[2]: i for i, b in enumerate(BUCKETS)}
     for (scenario, b) in sorted(rows, key=lambda k: (k[0], order[k[1]])):
         r = rows[(scenario, b)]
         n = len(r["hit"])
         print(f"| {scenario} | {b} | {n} | {100 * sum(r['hit']) / n:.1f} % | "
-              f"{statistics.median(r['factual']):.3f} | {median(r['d_cause'])} | {median(r['d_bystander'])} |")
+              f"{statistics.median(r['factual']):.3f} | {median(r['d_cause'])} | {median(r['d_bystander'])} | "
+              f"{statistics.median(r['motion']):.1f} |" if r["motion"] else "— |")
     print("\n| no-risk clips by cause | windows | flagged | FA |")
     print("|---|---|---|---|")
     for cause in sorted(fa_windows):
