@@ -321,7 +321,14 @@ def main() -> None:
                       "tracks: a wrong pick never overlaps a risk box by IoU > 0.5); the JSON files hold all three."]
     else:
         lines += ["", "## Test split: Acc@0.5 %", ""] + risk_table(rows, "acc_50")
-    lines += height_table(rows)
+    # Heights are in input pixels, so a run with another input size cannot share the columns.
+    ref_input = configs[args.reference_run]["model"]["input_height"] if args.reference_run in configs else None
+    other_size = {NAMES[s] for s in schemes
+                  if ref_input is not None and configs[s]["model"]["input_height"] != ref_input}
+    lines += height_table([(label, ev) for label, ev in rows if label not in other_size])
+    if other_size:
+        lines += ["", "Left out of this table because their input is another size (their pixels are not these): "
+                      + "; ".join(sorted(other_size)) + "."]
     lines += ["", "## Test split: go/stop accuracy %", ""] + go_stop_table(rows)
     lines += ["", "## Test split: causal contrast", ""] + contrast_table(rows)
     if args.notes:
