@@ -72,7 +72,7 @@ def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: s
     fa_windows: Counter[str] = Counter()
     fa_flagged: Counter[str] = Counter()
     fa_categories: Counter[str] = Counter()
-    for clip, scenario, cause, start, end in clips:
+    for clip, scenario, stopped_by, start, end in clips:
         behaviour = dict(db.execute("SELECT frame_index, behaviour FROM frames WHERE clip = ?", (clip,)))
         centres = defaultdict(dict)  # track -> frame -> box centre x, source px
         heights = defaultdict(dict)  # frame -> track -> box height, source px
@@ -87,10 +87,10 @@ def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: s
             if factual is None or not removals:
                 continue
             if not risk[clip]:
-                fa_windows[cause] += 1
+                fa_windows[stopped_by] += 1
                 flagged = [t for t, p in removals.items() if factual <= THRESHOLD and p > THRESHOLD]
                 if flagged:
-                    fa_flagged[cause] += 1
+                    fa_flagged[stopped_by] += 1
                     fa_categories.update(category[(clip, t)] for t in flagged)
                 continue
             if start is None or not start <= window_end <= end or behaviour.get(window_end) != "stop":
@@ -98,11 +98,12 @@ def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: s
             causes = [t for t in risk[clip] if t in removals]
             if not causes:
                 continue
-            cause = max(causes, key=lambda t: heights[window_end].get(t, 0.0))
-            row = rows[(scenario, bucket(heights[window_end].get(cause, 0.0)))]
+            tallest = max(causes, key=lambda t: heights[window_end].get(t, 0.0))
+            row = rows[(scenario, bucket(heights[window_end].get(tallest, 0.0)))]
             first = window_end - window_len + 1
-            if first in centres[cause] and window_end in centres[cause]:
-                row["motion"].append(abs(centres[cause][window_end] - centres[cause][first]))
+            track = centres[tallest]
+            if first in track and window_end in track:
+                row["motion"].append(abs(track[window_end] - track[first]))
             pick = max(removals, key=removals.get)
             row["hit"].append(float(pick in risk[clip]))
             row["factual"].append(factual)
@@ -119,14 +120,15 @@ def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: s
     for (scenario, b) in sorted(rows, key=lambda k: (k[0], order[k[1]])):
         r = rows[(scenario, b)]
         n = len(r["hit"])
+        motion = f"{statistics.median(r['motion']):.1f}" if r["motion"] else "—"
         print(f"| {scenario} | {b} | {n} | {100 * sum(r['hit']) / n:.1f} % | "
               f"{statistics.median(r['factual']):.3f} | {median(r['d_cause'])} | {median(r['d_bystander'])} | "
-              f"{statistics.median(r['motion']):.1f} |" if r["motion"] else "— |")
+              f"{motion} |")
     print("\n| no-risk clips by cause | windows | flagged | FA |")
     print("|---|---|---|---|")
-    for cause in sorted(fa_windows):
-        w, f = fa_windows[cause], fa_flagged[cause]
-        print(f"| {cause} | {w} | {f} | {100 * f / w:.1f} % |")
+    for stopped_by in sorted(fa_windows):
+        w, f = fa_windows[stopped_by], fa_flagged[stopped_by]
+        print(f"| {stopped_by} | {w} | {f} | {100 * f / w:.1f} % |")
     print(f"\nflagged tracks by category: {dict(fa_categories)}")
 
 
