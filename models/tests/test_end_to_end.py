@@ -197,3 +197,34 @@ def test_the_feature_operator_scores_alike_from_one_encoder_pass_and_from_the_pi
         np.testing.assert_allclose(by_features, by_masks, rtol=0, atol=1e-5)
         compared, spread = compared + 1, max(spread, float(np.ptp(by_features)))
     assert compared >= 3 and spread > 1e-4  # the removals did change the answer
+
+
+def test_a_cosine_schedule_decays_the_learning_rate_to_zero_over_the_planned_steps(tiny_dataset, tmp_path):
+    run = tmp_path / "cosine"
+    assert main(["train", "--data", str(tiny_dataset), "--out", str(run), "--epochs", "5", "--batch-size", "4",
+                 "--max-steps", "6", "--log-every", "1", "--lr", "0.001", "--lr-schedule", "cosine",
+                 "--threads", "1", *TINY_FLAGS]) == 0
+    rates = [r["lr"] for r in map(json.loads, (run / "log.jsonl").read_text().splitlines()) if r["kind"] == "step"]
+    assert len(rates) == 6
+    assert all(a > b for a, b in zip(rates, rates[1:])), rates  # falls every step
+    assert rates[0] < 0.001 and rates[-1] < 1e-9  # stepped after each update, zero at the budget's end
+    assert json.loads((run / "config.json").read_text())["training"]["lr_schedule"] == "cosine"
+
+
+def test_an_oversampled_scenario_is_drawn_more_often_and_an_unknown_one_is_refused(tiny_dataset, tmp_path):
+    from causeway_train.train import TrainConfig, window_weights
+
+    ds = read_dataset(str(tiny_dataset), splits=("train",))
+    clips = ds.clips["train"]
+    windows = WindowSet(clips, cache_frames(clips, 64, 32, ds.manifest, "decode"), ds.manifest, 3, 64, 32)
+    weighted = clips[0].scenario
+    w = window_weights(windows, TrainConfig(data="", out="", scenario_weight={weighted: 3.0}))
+    of = np.array([clips[x.clip].scenario == weighted for x in windows.windows])
+    assert of.any() and (~of).any()
+    assert (w[of] == 3.0).all() and (w[~of] == 1.0).all()
+    try:
+        window_weights(windows, TrainConfig(data="", out="", scenario_weight={"no_such_scene": 2.0}))
+    except ValueError as e:
+        assert "no_such_scene" in str(e)
+    else:
+        raise AssertionError("an unknown scenario name was accepted")

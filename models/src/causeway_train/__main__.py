@@ -22,6 +22,16 @@ def _ints(s: str) -> list[int]:
         raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {s!r}") from e
 
 
+def _scenario_weight(s: str) -> tuple[str, float]:
+    name, sep, weight = s.partition("=")
+    try:
+        if not sep or not name:
+            raise ValueError
+        return name, float(weight)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"expected SCENARIO=WEIGHT, e.g. stop_no_object=3, got {s!r}") from e
+
+
 # ModelConfig fields `train` takes as flags (besides --blocks): one list for the parser and for
 # what reaches the config, so a flag cannot be accepted and then dropped.
 MODEL_OVERRIDES = [("input-width", int), ("input-height", int), ("frames", int), ("width", int),
@@ -43,7 +53,11 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--weight-decay", type=float, default=5e-4)
     t.add_argument("--optimizer", choices=["adam", "adamw"], default="adam",
                    help="adam: L2 weight decay, as the paper; adamw: decoupled decay (models/README.md)")
+    t.add_argument("--lr-schedule", choices=["constant", "cosine"], default="constant",
+                   help="constant: the paper's; cosine: decayed to zero over the planned steps")
     t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--scenario-weight", action="append", default=[], type=_scenario_weight,
+                   metavar="SCENARIO=W", help="draw that scenario's windows W times as often (repeatable)")
     t.add_argument("--max-minutes", type=float, default=None, help="stop training after this wall time")
     t.add_argument("--max-steps", type=int, default=None,
                    help="stop training after this many optimiser steps (a budget that does not depend on the CPU's load)")
@@ -101,7 +115,8 @@ def main(argv: list[str] | None = None) -> int:
                      for k in [name for name, _ in MODEL_OVERRIDES] + ["blocks"]}
         tc = TrainConfig(data=args.data, out=args.out, variant=args.variant, epochs=args.epochs,
                          batch_size=args.batch_size, lr=args.lr, weight_decay=args.weight_decay,
-                         optimizer=args.optimizer, seed=args.seed,
+                         optimizer=args.optimizer, lr_schedule=args.lr_schedule, seed=args.seed,
+                         scenario_weight=dict(args.scenario_weight),
                          max_minutes=args.max_minutes, max_steps=args.max_steps, limit_clips=args.limit_clips,
                          class_weights=args.class_weights, intervention=args.intervention,
                          hole_rate=None if args.paper_algorithm or args.scheme == "paper" else args.hole_rate,

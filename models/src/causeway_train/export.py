@@ -216,10 +216,12 @@ def _card_training(config: dict | None, metrics: dict | None) -> dict:
         "scheme": tc.get("scheme"),
         "optimizer": tc.get("optimizer", "adam"),  # runs before the choice existed used Adam
         "lr": tc.get("lr"),
+        "lr_schedule": tc.get("lr_schedule", "constant"),  # runs before the choice were constant
         "weight_decay": tc.get("weight_decay"),
         "steps": m.get("steps"),
         "threads": (config or {}).get("threads"),
         "seed": tc.get("seed"),
+        "scenario_weight": tc.get("scenario_weight") or {},  # oversampled scenarios, if any
         "epochs_planned": tc.get("epochs"),
         "epochs_completed": m.get("epochs"),
         "stopped_early": m.get("stopped_early"),  # by --max-minutes or --max-steps

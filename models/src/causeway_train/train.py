@@ -20,7 +20,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from safetensors.torch import load_file, save_file
-from torch.utils.data import DataLoader
+from torch.utils.data import DataLoader, WeightedRandomSampler
 from tqdm import tqdm
 
 from .batches import WindowSet, cache_frames, collate, normalise
@@ -46,7 +46,17 @@ class TrainConfig:
     # the counterfactual scheme's conv weights lost 55-78 % of their norm in its first epoch
     # (balanced holes: 0-35 %) and it never left the plateau.
     optimizer: str = "adam"
+    # "constant": the paper's fixed learning rate; "cosine": decayed to zero over the run's
+    # planned steps (min(max_steps, epochs x batches per epoch)), so the budget's last steps
+    # refine rather than jump — with a constant rate validation go/stop swung 0.75-0.90
+    # between epochs of one run.
+    lr_schedule: str = "constant"
     seed: int = 0
+    # Windows of a scenario drawn this many times as often (sampling with replacement), e.g.
+    # {"stop_no_object": 3}: a red light with a queued lead is the one scene where the lead's
+    # removal still stops the ego, and it is 23 of 488 training clips against 82 congestion
+    # clips that teach the opposite. Empty: every window once per epoch, shuffled.
+    scenario_weight: dict = field(default_factory=dict)
     max_minutes: float | None = None
     max_steps: int | None = None
     limit_clips: int | None = None  # per split, for quick runs
@@ -125,6 +135,17 @@ def hardware(device) -> str:
     return f"{cpu}, {os.cpu_count()} logical CPUs"
 
 
+def window_weights(train_set: WindowSet, tc: TrainConfig) -> np.ndarray:
+    """How often each training window is drawn relative to the others (`scenario_weight`)."""
+    unknown = sorted(set(tc.scenario_weight) - {c.scenario for c in train_set.clips})
+    if unknown:
+        raise ValueError(f"scenario_weight names {', '.join(unknown)}: no training clip has that scenario")
+    if any(float(v) <= 0 for v in tc.scenario_weight.values()):
+        raise ValueError("scenario_weight: every weight must be above 0")
+    return np.array([float(tc.scenario_weight.get(train_set.clips[w.clip].scenario, 1.0))
+                     for w in train_set.windows])
+
+
 def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
     if tc.threads:
         torch.set_num_threads(tc.threads)
@@ -149,7 +170,9 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
     if len(train_set) == 0:
         raise ValueError(f"{tc.data}: no training windows of {cfg.frames} frames")
     labels = np.array([w.label for w in train_set.windows])
-    counts = np.bincount(labels, minlength=2)
+    window_weight = window_weights(train_set, tc)
+    # Balanced over the windows as drawn: an oversampled scenario counts as often as it is seen.
+    counts = np.bincount(labels, weights=window_weight, minlength=2)
     weight = None
     if tc.class_weights == "balanced" and counts.min() > 0:
         weight = torch.tensor(counts.sum() / (2.0 * counts), dtype=torch.float32, device=device)
@@ -186,11 +209,22 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
         raise ValueError(f"unknown optimizer {tc.optimizer!r}; one of adam, adamw")
     opt_class = torch.optim.AdamW if tc.optimizer == "adamw" else torch.optim.Adam
     optimiser = opt_class(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
+    if tc.lr_schedule not in ("constant", "cosine"):
+        raise ValueError(f"unknown lr_schedule {tc.lr_schedule!r}; one of constant, cosine")
     loader_gen = torch.Generator().manual_seed(tc.seed)
-    loader = DataLoader(train_set, batch_size=tc.batch_size, shuffle=True, collate_fn=collate,
-                        generator=loader_gen, num_workers=0, drop_last=len(train_set) > tc.batch_size)
+    order = dict(shuffle=True, generator=loader_gen)
+    if tc.scenario_weight:
+        order = dict(sampler=WeightedRandomSampler(window_weight.tolist(), num_samples=len(train_set),
+                                                   replacement=True, generator=loader_gen))
+    loader = DataLoader(train_set, batch_size=tc.batch_size, collate_fn=collate, num_workers=0,
+                        drop_last=len(train_set) > tc.batch_size, **order)
     # A partial CNN trained with intervention removes with the convolution mask (paper IV-C);
     # a model made for the feature operator is trained with the removal it will be asked.
+    planned_steps = tc.epochs * len(loader)
+    if tc.max_steps:
+        planned_steps = min(planned_steps, tc.max_steps)
+    scheduler = (torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, T_max=max(planned_steps, 1))
+                 if tc.lr_schedule == "cosine" else None)
     train_mode = "feature" if cfg.mask_mode == "feature" else ("conv" if cfg.backbone == "partial" else "rgb")
     start = time.time()
     deadline = start + tc.max_minutes * 60 if tc.max_minutes else None
@@ -211,6 +245,8 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
             optimiser.zero_grad(set_to_none=True)
             loss.backward()
             optimiser.step()
+            if scheduler is not None:
+                scheduler.step()
             step += 1
             b = y.shape[0]
             windows_seen += b
@@ -220,7 +256,8 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
             if step % tc.log_every == 0:
                 elapsed = time.time() - start
                 log.write(kind="step", step=step, epoch=epoch, loss=running / running_n,
-                          train_accuracy=running_ok / running_n, elapsed_s=round(elapsed, 2))
+                          train_accuracy=running_ok / running_n, lr=optimiser.param_groups[0]["lr"],
+                          elapsed_s=round(elapsed, 2))
                 bar.set_postfix(loss=f"{running / running_n:.3f}", acc=f"{running_ok / running_n:.2f}")
             if (deadline and time.time() > deadline) or (tc.max_steps and step >= tc.max_steps):
                 stopped_early = True
