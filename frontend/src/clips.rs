@@ -115,10 +115,14 @@ fn FacetGroup(title: &'static str, key: &'static str, values: Vec<(String, u64)>
                 .map(|(value, n)| {
                     let v = value.clone();
                     let v2 = value.clone();
-                    let label = if key == "bucket" {
-                        causeway_core::api::Bucket::parse(&value).map(|b| b.describe().to_owned()).unwrap_or_else(|| words(&value))
-                    } else {
-                        words(&value)
+                    let label = match (key, value.as_str()) {
+                        ("bucket", _) => causeway_core::api::Bucket::parse(&value)
+                            .map(|b| b.describe().to_owned())
+                            .unwrap_or_else(|| words(&value)),
+                        // The wire says true/false; a reviewer reads a state.
+                        ("reviewed", "true") => "reviewed".to_owned(),
+                        ("reviewed", "false") => "not reviewed".to_owned(),
+                        _ => words(&value),
                     };
                     view! {
                         <button

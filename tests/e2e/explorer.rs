@@ -153,6 +153,16 @@ async fn filtering_to_wrong_predictions_puts_the_filter_in_the_url() -> Result<(
     b.client.goto(&format!("{}/clips", server.url)).await?;
     b.wait_for("[data-testid=clip-card]").await?;
     b.screenshot("03-clips").await?;
+    // Facets read as states, not as the wire's booleans.
+    let unreviewed = b
+        .wait_for("[data-testid=filter-reviewed-false]")
+        .await?
+        .text()
+        .await?;
+    ensure!(
+        unreviewed.starts_with("not reviewed"),
+        "the reviewed facet's false value reads {unreviewed:?}"
+    );
     let all: ClipList = b.get_json("/api/clips").await?;
     let wrong: ClipList = b.get_json("/api/clips?verdict=wrong").await?;
     ensure!(
