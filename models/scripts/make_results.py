@@ -45,7 +45,10 @@ NAMES = {"paper": "Algorithm 1 as written (`--scheme paper`)",
          "cf_feature_adamw_geo_s1": "feature-map removal, trained for it, seed 1 (2 torch threads)",
          "vanilla_adamw": "Table 2 ablation: vanilla CNN, RGB removal, no training with intervention (AdamW)",
          "cf_adamw": "counterfactual + AdamW, no box geometry (separates the optimiser from the geometry)",
-         "cf_adamw_geo_320": "counterfactual + box geometry + AdamW, 320x176 input (2 torch threads)"}
+         "cf_adamw_geo_320": "counterfactual + box geometry + AdamW, 320x176 input (2 torch threads)",
+         "cf_adamw_geo_cos": "counterfactual + box geometry + AdamW, cosine learning rate (2 torch threads)",
+         "cf_adamw_geo_cos_s1": "counterfactual + box geometry + AdamW, cosine learning rate, seed 1 (2 torch threads)",
+         "cf_adamw_geo_sno3": "counterfactual + box geometry + AdamW, stop_no_object windows drawn 3x (2 torch threads)"}
 # Our retraining of the paper's Table 2 rows at the shipped recipe: (row, test evaluation
 # `STEM.test.eval.json` in the compared directory, the paper's row or None). "TwI" is our
 # counterfactual-supervised training with intervention. The RGB row is the conv row's trained
