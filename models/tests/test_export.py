@@ -133,18 +133,23 @@ def test_the_card_records_the_training_budget_and_hardware(exported):
               "hardware": "Some CPU, 2 logical CPUs",
               "threads": 1,
               "training": {"scheme": "matched", "seed": 3, "epochs": 10, "batch_size": 16, "optimizer": "adamw",
-                           "lr": 5e-4, "weight_decay": 0.01}}
+                           "lr": 5e-4, "weight_decay": 0.01, "lr_schedule": "cosine",
+                           "scenario_weight": {"stop_no_object": 3.0}}}
     metrics = {"epochs": 4, "steps": 3000, "stopped_early": True, "train_seconds": 1799.5}
     card = json.loads(write_card(model, files, "tiny", config, metrics, None).read_text())
     assert card["training"] == {
-        "scheme": "matched", "optimizer": "adamw", "lr": 5e-4, "weight_decay": 0.01, "steps": 3000, "threads": 1,
-        "seed": 3, "epochs_planned": 10, "epochs_completed": 4,
+        "scheme": "matched", "optimizer": "adamw", "lr": 5e-4, "lr_schedule": "cosine", "weight_decay": 0.01,
+        "steps": 3000, "threads": 1, "seed": 3, "scenario_weight": {"stop_no_object": 3.0},
+        "epochs_planned": 10, "epochs_completed": 4,
         "stopped_early": True, "train_seconds": 1799.5, "batch_size": 16,
         "device": "cpu", "hardware": "Some CPU, 2 logical CPUs"}
-    # A run from before the optimizer choice trained with Adam, and its card says so.
-    del config["training"]["optimizer"]
+    # A run from before the optimizer, schedule and sampling choices trained with Adam at a
+    # constant rate, every window once per epoch, and its card says so.
+    for key in ("optimizer", "lr_schedule", "scenario_weight"):
+        del config["training"][key]
     card = json.loads(write_card(model, files, "tiny", config, metrics, None).read_text())
     assert card["training"]["optimizer"] == "adam"
+    assert card["training"]["lr_schedule"] == "constant" and card["training"]["scenario_weight"] == {}
 
 
 @pytest.mark.parametrize("name", ["causeway-synth-v2", "causeway-synth-v2-attention", "causeway-synth-v2-pixel"])
