@@ -122,20 +122,12 @@ async fn a_reviewer_logs_in_and_sees_the_evaluation_overview() -> Result<()> {
     b.wait_for("[data-testid=metrics-table]").await?;
     b.wait_for("[data-testid=metrics-chart]").await?;
     // The causal contrast, in words, from the model's stored scores.
-    let contrast = b
-        .wait_for("[data-testid=contrast-note]")
-        .await?
-        .text()
-        .await?;
+    let contrast = b.text_of("[data-testid=contrast-note]").await?;
     ensure!(
         contrast.contains("removing the risk object changes P(go) by"),
         "contrast note reads {contrast:?}"
     );
-    let progress = b
-        .wait_for("[data-testid=review-progress]")
-        .await?
-        .text()
-        .await?;
+    let progress = b.text_of("[data-testid=review-progress]").await?;
     ensure!(
         progress.contains("0 of"),
         "review progress reads {progress:?}"
@@ -154,11 +146,7 @@ async fn filtering_to_wrong_predictions_puts_the_filter_in_the_url() -> Result<(
     b.wait_for("[data-testid=clip-card]").await?;
     b.screenshot("03-clips").await?;
     // Facets read as states, not as the wire's booleans.
-    let unreviewed = b
-        .wait_for("[data-testid=filter-reviewed-false]")
-        .await?
-        .text()
-        .await?;
+    let unreviewed = b.text_of("[data-testid=filter-reviewed-false]").await?;
     ensure!(
         unreviewed.starts_with("not reviewed"),
         "the reviewed facet's false value reads {unreviewed:?}"
@@ -253,7 +241,7 @@ async fn the_risk_chart_has_one_bar_per_object_and_its_line_at_the_factual_p_go(
         "the go line sits at {line}, the API's factual P(go) is {}",
         w.factual_p_go
     );
-    let text = b.wait_for("svg.risk-chart").await?.text().await?;
+    let text = b.text_of("svg.risk-chart").await?;
     ensure!(
         text.contains("Go (no intervention)"),
         "the line is labelled: {text:?}"
@@ -264,7 +252,7 @@ async fn the_risk_chart_has_one_bar_per_object_and_its_line_at_the_factual_p_go(
         .await?;
     ensure!(!boxes.is_empty(), "boxes are drawn over the frame");
     b.wait_for("[data-testid=timeline]").await?;
-    let frame_no = b.wait_for("[data-testid=frame-no]").await?.text().await?;
+    let frame_no = b.text_of("[data-testid=frame-no]").await?;
     ensure!(
         frame_no == format!("frame {} / {}", judged_frame(&d) + 1, d.frames.len()),
         "the player opens at the judged frame: {frame_no:?}"
@@ -392,7 +380,7 @@ async fn an_object_the_pixel_baseline_did_not_test_can_still_be_labelled_by_its_
         "[data-testid=untested-slot][data-track='{untested}']"
     ))
     .await?;
-    let note = b.wait_for("[data-testid=untested]").await?.text().await?;
+    let note = b.text_of("[data-testid=untested]").await?;
     ensure!(
         note.contains(&untested.to_string()) && note.contains("attention"),
         "the note names the untested object: {note:?}"
@@ -455,11 +443,7 @@ async fn a_risk_object_set_by_clicking_a_box_survives_a_reload() -> Result<()> {
         box_.attr("data-gt").await?.as_deref() == Some("true"),
         "after reload, box {track} is the GT risk object"
     );
-    let status = b
-        .wait_for("[data-testid=label-status]")
-        .await?
-        .text()
-        .await?;
+    let status = b.text_of("[data-testid=label-status]").await?;
     ensure!(
         status.contains("version 1") && status.contains(REVIEWER),
         "status after reload: {status:?}"
@@ -499,11 +483,7 @@ async fn a_stale_edit_from_a_second_browser_session_shows_the_conflict() -> Resu
         .await?
         .click()
         .await?;
-    let conflict = second
-        .wait_for("[data-testid=label-conflict]")
-        .await?
-        .text()
-        .await?;
+    let conflict = second.text_of("[data-testid=label-conflict]").await?;
     ensure!(
         conflict.contains(REVIEWER) && conflict.contains("version 1"),
         "the conflict names the other change: {conflict:?}"
@@ -530,7 +510,7 @@ async fn presenter_mode_shows_a_plain_words_caption() -> Result<()> {
     b.client
         .goto(&format!("{}/present/{}", server.url, d.id))
         .await?;
-    let caption = b.wait_for("[data-testid=caption]").await?.text().await?;
+    let caption = b.text_of("[data-testid=caption]").await?;
     ensure!(
         caption.contains("confidence that the driver would go"),
         "caption: {caption:?}"
@@ -541,9 +521,7 @@ async fn presenter_mode_shows_a_plain_words_caption() -> Result<()> {
         .click()
         .await?;
     eventually!("the next step names an object", {
-        Ok(b.wait_for("[data-testid=caption]")
-            .await?
-            .text()
+        Ok(b.text_of("[data-testid=caption]")
             .await?
             .starts_with("Without "))
     })?;

@@ -423,6 +423,11 @@ impl Browser {
             .with_context(|| format!("no element {css:?} appeared within 15 s"))
     }
 
+    /// The text of an element, once it exists (up to 15 s, as [`Browser::wait_for`]).
+    pub async fn text_of(&self, css: &str) -> Result<String> {
+        Ok(self.wait_for(css).await?.text().await?)
+    }
+
     /// Logs in through the login page.
     pub async fn log_in(&self, server: &Server, user: &str) -> Result<()> {
         self.client.goto(&format!("{}/login", server.url)).await?;

@@ -218,13 +218,13 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
                                                    replacement=True, generator=loader_gen))
     loader = DataLoader(train_set, batch_size=tc.batch_size, collate_fn=collate, num_workers=0,
                         drop_last=len(train_set) > tc.batch_size, **order)
-    # A partial CNN trained with intervention removes with the convolution mask (paper IV-C);
-    # a model made for the feature operator is trained with the removal it will be asked.
     planned_steps = tc.epochs * len(loader)
     if tc.max_steps:
         planned_steps = min(planned_steps, tc.max_steps)
     scheduler = (torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, T_max=max(planned_steps, 1))
                  if tc.lr_schedule == "cosine" else None)
+    # A partial CNN trained with intervention removes with the convolution mask (paper IV-C);
+    # a model made for the feature operator is trained with the removal it will be asked.
     train_mode = "feature" if cfg.mask_mode == "feature" else ("conv" if cfg.backbone == "partial" else "rgb")
     start = time.time()
     deadline = start + tc.max_minutes * 60 if tc.max_minutes else None
