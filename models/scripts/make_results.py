@@ -48,8 +48,10 @@ NAMES = {"paper": "Algorithm 1 as written (`--scheme paper`)",
          "cf_adamw_geo_320": "counterfactual + box geometry + AdamW, 320x176 input (2 torch threads)",
          "cf_adamw_geo_cos": "counterfactual + box geometry + AdamW, cosine learning rate (2 torch threads)",
          "cf_adamw_geo_cos_s1": "counterfactual + box geometry + AdamW, cosine learning rate, seed 1 (2 torch threads)",
+         "cf_adamw_geo_cos_s2": "counterfactual + box geometry + AdamW, cosine learning rate, seed 2 (2 torch threads)",
          "cf_adamw_geo_sno3": "counterfactual + box geometry + AdamW, stop_no_object windows drawn 3x (2 torch threads)"}
-# Our retraining of the paper's Table 2 rows at the shipped recipe: (row, test evaluation
+# Our retraining of the paper's Table 2 rows at the constant-rate recipe (the reference until the
+# cosine rate replaced it; every row shares its constant learning rate): (row, test evaluation
 # `STEM.test.eval.json` in the compared directory, the paper's row or None). "TwI" is our
 # counterfactual-supervised training with intervention. The RGB row is the conv row's trained
 # model scored with the RGB mask, as in the paper (section IV-C: one training, two operators).
@@ -60,7 +62,7 @@ TABLE2_OURS = [
     ("Partial CNN / RGB / TwI", "conv_twi_adamw_rgb", "Partial CNN / RGB / TwI"),
     ("Partial CNN / Conv / TwI", "conv_twi_adamw", "Partial CNN / Conv / TwI"),
     ("Partial CNN + Object / Conv / no TwI", "no_twi_adamw_geo", "Partial CNN + Object / Conv / no TwI"),
-    ("Partial CNN + Object / Conv / TwI (shipped)", "cf_adamw_geo",
+    ("Partial CNN + Object / Conv / TwI (constant-rate reference)", "cf_adamw_geo",
      "Partial CNN + Object / Conv / TwI (the paper's model)"),
     ("Partial CNN + Object / feature-map removal / TwI (not a paper row)", "cf_feature_adamw_geo", None),
 ]
@@ -376,8 +378,8 @@ def table2_ours(cmp_dir: Path) -> list[str]:
     rows = [(label, stem, paper) for label, stem, paper in TABLE2_OURS if stem in evals]
     if not rows:
         return []
-    out = ["", "## Test split: the paper's Table 2 ablation, retrained at the shipped recipe", "",
-           "Each of our rows is a run above (same data, 2797 steps, seed 0, AdamW 0.01; box geometry only where "
+    out = ["", "## Test split: the paper's Table 2 ablation, retrained at the constant-rate recipe", "",
+           "Each of our rows is a run above (same data, 2797 steps, seed 0, AdamW 0.01 at a constant learning rate; box geometry only where "
            "there is an object branch for it to join); TwI is counterfactual-supervised training with "
            "intervention; an RGB row is its Conv row's model scored with the RGB mask (one training, two "
            "operators, as in the paper). mAcc %, CV / CP / PV / C, ours then the paper's (HDD: compare "
