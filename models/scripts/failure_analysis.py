@@ -1,7 +1,7 @@
 """Where an intervention model fails, read from a causeway SQLite store after `causeway infer`.
 
 Usage: models/.venv/bin/python models/scripts/failure_analysis.py --db fresh.db [--split test]
-           [--model NAME ...] [--operator conv-mask]
+           [--model NAME ...] [--operator conv-mask] [--what-if http://127.0.0.1:8080]
 
 Prints, per model (default: every intervention model with stored results):
 
@@ -11,7 +11,11 @@ Prints, per model (default: every intervention model with stored results):
    ΔP(go) when the cause is removed, the median of the largest ΔP(go) a bystander's removal
    gives, and how far the cause's box centre moves sideways over the window (source px). A
    miss with a small cause ΔP says the model does not see the cause; a miss with a large
-   bystander ΔP says it blames the wrong thing.
+   bystander ΔP says it blames the wrong thing. The last column, the median P(go) with every
+   object of the window removed at once, says what a miss stops for: if it stays at or below
+   0.5 the model stops for something that is not an object (the road, the ego's own slowing).
+   The store holds such passes only once someone asked for them; `--what-if URL` asks a
+   `causeway serve` running on the same --db (its what-if route, which stores each pass).
 2. False alarms in clips with no risk object, split by what stopped the ego (`clips.cause`:
    traffic_light, stop_sign, none), by the rule of `core/src/metrics.rs` (a window is flagged
    when its factual P(go) <= 0.5 and some present track's removal gives P(go) > 0.5), and the
@@ -25,7 +29,10 @@ modes (which heights, which lights), for the model notes; the product's metrics 
 from __future__ import annotations
 
 import argparse
+import http.cookiejar
+import json
 import sqlite3
+import urllib.request
 import statistics
 from collections import Counter, defaultdict
 
@@ -59,7 +66,33 @@ def median(xs: list[float]) -> str:
     return f"{statistics.median(xs):+.3f}" if xs else "—"
 
 
-def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: str) -> None:
+def removal_set(key: str) -> frozenset[int]:
+    return frozenset(int(t) for t in key.split(",") if t)
+
+
+class WhatIf:
+    """Asks a running `causeway serve` for P(go) under one removal set (POST
+    /api/clips/{id}/interventions, a reviewer's what-if); the server computes it once and stores it."""
+
+    def __init__(self, url: str):
+        self.url = url.rstrip("/")
+        self.opener = urllib.request.build_opener(
+            urllib.request.HTTPCookieProcessor(http.cookiejar.CookieJar()))
+        with self.opener.open(f"{self.url}/api/session") as response:
+            self.csrf = json.load(response)["csrf_token"]
+
+    def p_go(self, clip: int, sha: str, operator: str, window_end: int, removed: frozenset[int]) -> float:
+        body = json.dumps({"model": sha, "operator": operator, "window_end": window_end,
+                           "removed": sorted(removed)}).encode()
+        request = urllib.request.Request(
+            f"{self.url}/api/clips/{clip}/interventions", data=body, method="POST",
+            headers={"content-type": "application/json", "x-csrf-token": self.csrf})
+        with self.opener.open(request) as response:
+            return float(json.load(response)["p_go"])
+
+
+def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: str,
+            what_if: WhatIf | None) -> None:
     clips = db.execute(
         "SELECT id, scenario, cause, labelled_start, labelled_end FROM clips WHERE split = ?", (split,)
     ).fetchall()
@@ -108,22 +141,31 @@ def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: s
             row["hit"].append(float(pick in risk[clip]))
             row["factual"].append(factual)
             row["d_cause"].append(max(removals[t] for t in causes) - factual)
+            everything = frozenset(removals)
+            stored = [p for k, p in scores.items() if k and removal_set(k) == everything]
+            if stored:
+                row["all_removed"].append(stored[0])
+            elif what_if is not None:
+                row["all_removed"].append(what_if.p_go(clip, sha, operator, window_end, everything))
             others = [p for t, p in removals.items() if t not in risk[clip]]
             if others:
                 row["d_bystander"].append(max(others) - factual)
 
     print(f"\n## {name} ({operator}, {split} split)\n")
     print("| scenario | cause height (source px) | stop windows | top-1 | median P(go) | "
-          "median ΔP cause | median max ΔP bystander | median cause Δx over the window (source px) |")
-    print("|---|---|---|---|---|---|---|---|")
+          "median ΔP cause | median max ΔP bystander | median cause Δx over the window (source px) | "
+          "median P(go), every object removed |")
+    print("|---|---|---|---|---|---|---|---|---|")
     order = {b[2]: i for i, b in enumerate(BUCKETS)}
     for (scenario, b) in sorted(rows, key=lambda k: (k[0], order[k[1]])):
         r = rows[(scenario, b)]
         n = len(r["hit"])
         motion = f"{statistics.median(r['motion']):.1f}" if r["motion"] else "—"
+        everything = (f"{statistics.median(r['all_removed']):.3f} ({len(r['all_removed'])})"
+                      if r["all_removed"] else "—")
         print(f"| {scenario} | {b} | {n} | {100 * sum(r['hit']) / n:.1f} % | "
               f"{statistics.median(r['factual']):.3f} | {median(r['d_cause'])} | {median(r['d_bystander'])} | "
-              f"{motion} |")
+              f"{motion} | {everything} |")
     print("\n| no-risk clips by cause | windows | flagged | FA |")
     print("|---|---|---|---|")
     for stopped_by in sorted(fa_windows):
@@ -138,6 +180,8 @@ def main() -> None:
     p.add_argument("--split", default="test", choices=["train", "val", "test"])
     p.add_argument("--model", action="append", help="model name (repeatable); default every one with results")
     p.add_argument("--operator", default="conv-mask", choices=["conv-mask", "rgb-mask", "feature"])
+    p.add_argument("--what-if", metavar="URL",
+                   help="a `causeway serve` on the same --db, asked for the every-object-removed passes the store lacks")
     args = p.parse_args()
     db = sqlite3.connect(f"file:{args.db}?mode=ro", uri=True)
     models = db.execute(
@@ -152,8 +196,9 @@ def main() -> None:
             raise SystemExit(f"failure_analysis: no {args.operator} removal results for {missing} in {args.db}; "
                              f"models with results: {sorted(known)}")
         models = [(n, s) for n, s in models if n in args.model]
+    what_if = WhatIf(args.what_if) if args.what_if else None
     for name, sha in models:
-        analyse(db, name, sha, args.operator, args.split)
+        analyse(db, name, sha, args.operator, args.split, what_if)
 
 
 if __name__ == "__main__":
