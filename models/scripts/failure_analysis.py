@@ -32,8 +32,8 @@ import argparse
 import http.cookiejar
 import json
 import sqlite3
-import urllib.request
 import statistics
+import urllib.request
 from collections import Counter, defaultdict
 
 THRESHOLD = 0.5  # the engine's FlagRule::Intervention threshold (server/src/engine/engine.rs)
@@ -141,12 +141,12 @@ def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: s
             row["hit"].append(float(pick in risk[clip]))
             row["factual"].append(factual)
             row["d_cause"].append(max(removals[t] for t in causes) - factual)
-            everything = frozenset(removals)
-            stored = [p for k, p in scores.items() if k and removal_set(k) == everything]
+            every_track = frozenset(removals)
+            stored = [p for k, p in scores.items() if k and removal_set(k) == every_track]
             if stored:
                 row["all_removed"].append(stored[0])
             elif what_if is not None:
-                row["all_removed"].append(what_if.p_go(clip, sha, operator, window_end, everything))
+                row["all_removed"].append(what_if.p_go(clip, sha, operator, window_end, every_track))
             others = [p for t, p in removals.items() if t not in risk[clip]]
             if others:
                 row["d_bystander"].append(max(others) - factual)
@@ -161,11 +161,11 @@ def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: s
         r = rows[(scenario, b)]
         n = len(r["hit"])
         motion = f"{statistics.median(r['motion']):.1f}" if r["motion"] else "—"
-        everything = (f"{statistics.median(r['all_removed']):.3f} ({len(r['all_removed'])})"
-                      if r["all_removed"] else "—")
+        all_removed = (f"{statistics.median(r['all_removed']):.3f} ({len(r['all_removed'])})"
+                       if r["all_removed"] else "—")
         print(f"| {scenario} | {b} | {n} | {100 * sum(r['hit']) / n:.1f} % | "
               f"{statistics.median(r['factual']):.3f} | {median(r['d_cause'])} | {median(r['d_bystander'])} | "
-              f"{motion} | {everything} |")
+              f"{motion} | {all_removed} |")
     print("\n| no-risk clips by cause | windows | flagged | FA |")
     print("|---|---|---|---|")
     for stopped_by in sorted(fa_windows):
