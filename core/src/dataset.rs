@@ -1,5 +1,5 @@
-//! The dataset contract, version 1 — the one on-disk format that joins the simulator, the
-//! trainer (`models/`, Python) and the server. `docs/dataset-format.md` is its prose and
+//! The dataset contract, version 2 — the one on-disk format that joins the simulator, the
+//! trainer (`models/`, Python), the tracker (`causeway track`) and the server. `docs/dataset-format.md` is its prose and
 //! `docs/dataset.schema.json` its JSON Schema; these types are the Rust side of both.
 //!
 //! Layout of a dataset directory:
@@ -22,8 +22,13 @@ use crate::ids::{ClipId, TrackId};
 
 /// The `format` field of every `dataset.json`.
 pub const FORMAT_NAME: &str = "causeway-dataset";
-/// The version this crate reads and writes. A reader refuses any other version.
-pub const FORMAT_VERSION: u32 = 1;
+/// The version this crate writes.
+pub const FORMAT_VERSION: u32 = 2;
+/// The versions this crate reads. Version 2 only added optional fields to version 1 (a clip's
+/// `ground_truth`, a box's `score`, the manifest's `tracking`), so a version-1 file means the
+/// same read as version 2; the validator refuses the new fields in a file that says version 1.
+/// Any other version is refused.
+pub const READABLE_VERSIONS: [u32; 2] = [1, 2];
 
 /// `dataset.json`: what the data set is and how it was made.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -43,6 +48,42 @@ pub struct DatasetManifest {
     /// Present when the data set was simulated: enough to regenerate it byte for byte.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub generator: Option<Generator>,
+    /// Version 2: present when the clips' `tracks` were made by a tracker (`causeway track`)
+    /// rather than given; says from what and with which settings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracking: Option<Tracking>,
+}
+
+/// How a data set's tracks were made (`dataset.json` `tracking`, version 2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tracking {
+    /// What the tracker associated: the data set's own `detections.json`, or a detector run on
+    /// its frames.
+    pub detections: DetectionSource,
+    /// The detector's name (its card's, else the file name) when `detections` is `detector`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detector: Option<String>,
+    /// sha256 (hex) of the detector's ONNX file when `detections` is `detector`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detector_sha256: Option<String>,
+    /// The tracker, e.g. `bytetrack`.
+    pub tracker: String,
+    /// The tracker's (and detector's) settings, as JSON: enough to run it again.
+    pub config: serde_json::Value,
+    /// The data set the frames and ground truth came from (its manifest `name`).
+    pub source_dataset: String,
+}
+
+/// Where a tracker's detections came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub enum DetectionSource {
+    /// `clips/<id>/detections.json` (the simulator's noisy detections, or a user's).
+    Detections,
+    /// An ONNX detector run on the frames.
+    Detector,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -261,6 +302,45 @@ pub struct Clip {
     /// `multi_cause`, without the group).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub counterfactuals: Vec<Counterfactual>,
+    /// Version 2: present when `tracks` are not the labels' own tracks (a tracker made them).
+    /// Then `risk_objects`, `counterfactuals` and every frame's `bev` name the tracks listed
+    /// here, in their own id space, and a tracker's track 3 has nothing to do with ground-truth
+    /// track 3: the two meet only through their boxes (IoU), as the paper scores detections.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ground_truth: Option<GroundTruthTracks>,
+}
+
+/// The labels' own tracks, kept beside a tracker's (`clip.json` `ground_truth`, version 2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroundTruthTracks {
+    pub tracks: Vec<Track>,
+}
+
+impl Clip {
+    /// The tracks that `risk_objects`, `counterfactuals` and the bird's-eye view name: the
+    /// ground truth's when the clip has one apart, else `tracks` themselves.
+    pub fn label_tracks(&self) -> &[Track] {
+        self.ground_truth
+            .as_ref()
+            .map_or(&self.tracks, |gt| &gt.tracks)
+    }
+
+    /// Do `tracks` share the labels' id space (and the bird's-eye view's)? False for tracker
+    /// output, where a method that reads simulator state by track id must abstain.
+    pub fn tracks_are_labelled(&self) -> bool {
+        self.ground_truth.is_none()
+    }
+
+    /// The ground-truth risk objects' boxes in `frame` (those that have one there).
+    pub fn risk_boxes_at(&self, frame: u32) -> Vec<[f32; 4]> {
+        let tracks = self.label_tracks();
+        self.risk_objects
+            .iter()
+            .filter_map(|id| tracks.iter().find(|t| t.id == *id))
+            .filter_map(|t| t.box_at(frame).map(|b| b.bbox))
+            .collect()
+    }
 }
 
 /// An inclusive range of frame indices.
@@ -352,8 +432,13 @@ pub struct TrackBox {
     pub frame: u32,
     /// `[x1, y1, x2, y2]` in pixels of the dataset's image size.
     pub bbox: [f32; 4],
-    /// Fraction of the object's projected box not covered by occluders, in `[0, 1]`.
+    /// Fraction of the object's projected box not covered by occluders, in `[0, 1]`. A
+    /// tracker cannot observe it and writes 1 (with `score` set).
     pub visibility: f32,
+    /// Version 2: the detection's confidence in `[0, 1]`, for boxes a tracker made from
+    /// detections; absent for ground-truth boxes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub score: Option<f32>,
 }
 
 /// The re-simulated ego with some tracks removed.

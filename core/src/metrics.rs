@@ -215,6 +215,41 @@ fn ratio(numerator: u64, denominator: u64) -> Option<f64> {
     (denominator > 0).then(|| numerator as f64 / denominator as f64)
 }
 
+/// IoU at or above which a tracker's best box stands for a ground-truth risk object in the
+/// per-track metrics (F1, the causal contrast); Acc sweeps its own thresholds.
+pub const TRACK_MATCH_IOU: f32 = 0.5;
+
+/// The model's tracks that stand for the clip's risk objects at `frame`: `risk` itself when
+/// the tracks are the labelled ones, else, for each risk box (`gt_boxes`), the track whose box
+/// there overlaps it most, if that IoU is at least [`TRACK_MATCH_IOU`] (one track per risk
+/// object, as a detection matches one ground-truth box; a duplicate track is a bystander).
+pub fn risk_tracks_at(
+    clip: &Clip,
+    risk: &BTreeSet<TrackId>,
+    gt_boxes: &[[f32; 4]],
+    frame: u32,
+) -> BTreeSet<TrackId> {
+    if clip.tracks_are_labelled() {
+        return risk.clone();
+    }
+    let boxes: Vec<(TrackId, [f32; 4])> = clip
+        .tracks
+        .iter()
+        .filter_map(|t| t.box_at(frame).map(|b| (t.id, b.bbox)))
+        .collect();
+    gt_boxes
+        .iter()
+        .filter_map(|g| {
+            boxes
+                .iter()
+                .map(|(id, b)| (*id, iou(*b, *g)))
+                .filter(|(_, o)| *o >= TRACK_MATCH_IOU)
+                .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+                .map(|(id, _)| id)
+        })
+        .collect()
+}
+
 impl Tally {
     /// Adds every window of `clip`; `result` looks a window's result up.
     pub fn add_clip<'r>(
@@ -225,14 +260,19 @@ impl Tally {
         result: impl Fn(WindowRef) -> Option<&'r WindowResult>,
     ) {
         let risk: BTreeSet<TrackId> = clip.risk_objects.iter().copied().collect();
-        let freed: HashMap<TrackId, bool> = clip
-            .counterfactuals
-            .iter()
-            .filter_map(|c| match c.removed.as_slice() {
-                [track] => Some((*track, !c.ego_still_stops)),
-                _ => None,
-            })
-            .collect();
+        // Counterfactual records name label tracks; a tracker's ids are another space, so
+        // faithfulness is judged only where the model's tracks are the labelled ones.
+        let freed: HashMap<TrackId, bool> = if clip.tracks_are_labelled() {
+            clip.counterfactuals
+                .iter()
+                .filter_map(|c| match c.removed.as_slice() {
+                    [track] => Some((*track, !c.ego_still_stops)),
+                    _ => None,
+                })
+                .collect()
+        } else {
+            HashMap::new()
+        };
         let tracks: HashMap<TrackId, &crate::dataset::Track> =
             clip.tracks.iter().map(|t| (t.id, t)).collect();
 
@@ -240,41 +280,39 @@ impl Tally {
             let found = result(window);
             let stop_window = is_stop_window(clip, window);
             let present = present_tracks(clip, window);
+            let gt_boxes = clip.risk_boxes_at(window.end_frame);
+            // The model's tracks that stand for a risk object in this window: the risk ids
+            // themselves, or the tracker's track that best covers each risk box.
+            let risk_here = risk_tracks_at(clip, &risk, &gt_boxes, window.end_frame);
 
-            // Acc: ground-truth samples.
-            if stop_window && !risk.is_empty() {
-                let gt_boxes: Vec<[f32; 4]> = risk
-                    .iter()
-                    .filter_map(|t| tracks.get(t)?.box_at(window.end_frame))
-                    .map(|b| b.bbox)
-                    .collect();
-                if !gt_boxes.is_empty() {
-                    self.samples += 1;
-                    if let Some(found) = found {
-                        self.samples_with_result += 1;
-                        // Only the intervention model's scores are P(go | k removed).
-                        if let FlagRule::Intervention { .. } = rule {
-                            self.add_contrast(found, &risk);
-                        }
-                        let predicted_box = found
-                            .predicted
-                            .or_else(|| match rule {
-                                FlagRule::Intervention { .. } | FlagRule::Ranked => {
-                                    top_scored(&found.scores)
-                                }
-                                FlagRule::Predicted => None,
-                            })
-                            .and_then(|t| tracks.get(&t)?.box_at(window.end_frame))
-                            .map(|b| b.bbox);
-                        if let Some(predicted_box) = predicted_box {
-                            let best = gt_boxes
-                                .iter()
-                                .map(|g| iou(predicted_box, *g))
-                                .fold(0.0f32, f32::max);
-                            for (count, theta) in self.correct.iter_mut().zip(IOU_THRESHOLDS) {
-                                if best > theta {
-                                    *count += 1;
-                                }
+            // Acc: ground-truth samples. A risk object no track covers still counts: the
+            // sample is the ground truth's, the prediction is whatever track the method chose.
+            if stop_window && !risk.is_empty() && !gt_boxes.is_empty() {
+                self.samples += 1;
+                if let Some(found) = found {
+                    self.samples_with_result += 1;
+                    // Only the intervention model's scores are P(go | k removed).
+                    if let FlagRule::Intervention { .. } = rule {
+                        self.add_contrast(found, &risk_here);
+                    }
+                    let predicted_box = found
+                        .predicted
+                        .or_else(|| match rule {
+                            FlagRule::Intervention { .. } | FlagRule::Ranked => {
+                                top_scored(&found.scores)
+                            }
+                            FlagRule::Predicted => None,
+                        })
+                        .and_then(|t| tracks.get(&t)?.box_at(window.end_frame))
+                        .map(|b| b.bbox);
+                    if let Some(predicted_box) = predicted_box {
+                        let best = gt_boxes
+                            .iter()
+                            .map(|g| iou(predicted_box, *g))
+                            .fold(0.0f32, f32::max);
+                        for (count, theta) in self.correct.iter_mut().zip(IOU_THRESHOLDS) {
+                            if best > theta {
+                                *count += 1;
                             }
                         }
                     }
@@ -285,7 +323,7 @@ impl Tally {
             if !risk.is_empty() {
                 // F1 over (window, present track) pairs.
                 for &t in &present {
-                    let positive = stop_window && risk.contains(&t);
+                    let positive = stop_window && risk_here.contains(&t);
                     match (flagged(t), positive) {
                         (true, true) => self.true_positives += 1,
                         (true, false) => self.false_positives += 1,

@@ -38,6 +38,7 @@ fn track(id: u32, bbox: [f32; 4], frames: std::ops::RangeInclusive<u32>) -> Trac
                 frame,
                 bbox,
                 visibility: 1.0,
+                score: None,
             })
             .collect(),
     }
@@ -104,6 +105,7 @@ fn crossing_clip() -> Clip {
             counterfactual(2, true),
             counterfactual(3, true),
         ],
+        ground_truth: None,
     }
 }
 
@@ -453,6 +455,7 @@ fn false_alarms_count_windows_with_any_flag_among_windows_with_any_object() {
         frames: (0..7).map(|i| frame(i, Behaviour::Go)).collect(),
         tracks: vec![track(5, [0.0, 0.0, 10.0, 10.0], 0..=3)],
         counterfactuals: Vec::new(),
+        ground_truth: None,
     };
     let results = vec![
         result("cruise", 2, Some(0.3), &[(5, 0.9)], Some(5)),
@@ -505,4 +508,71 @@ fn an_empty_tally_has_no_metric_at_all() {
     ] {
         assert_eq!(value, None);
     }
+}
+
+/// The crossing clip as a tracker would hand it over: the labels' tracks move to
+/// `ground_truth`, and the model sees tracker tracks with other ids. Tracker 1 covers nothing
+/// (it sits on the ground truth's distractor 2); tracker 7 is the risk object's box shifted by
+/// 2 px (IoU 8/12 ≈ 0.667); tracker 9 is the ground truth's distractor 3.
+fn tracked_crossing_clip() -> Clip {
+    let mut clip = crossing_clip();
+    let truth = std::mem::take(&mut clip.tracks);
+    clip.tracks = vec![
+        track(1, [15.0, 10.0, 25.0, 20.0], 0..=4),
+        track(7, [12.0, 10.0, 22.0, 20.0], 0..=4),
+        track(9, [13.0, 10.0, 23.0, 20.0], 0..=4),
+    ];
+    clip.ground_truth = Some(causeway_core::GroundTruthTracks { tracks: truth });
+    clip
+}
+
+#[test]
+fn on_tracked_boxes_a_prediction_is_scored_by_iou_with_the_ground_truth_box_never_by_id() {
+    let clip = tracked_crossing_clip();
+    // Window 3 predicts tracker 1: the same number as ground-truth risk track 1, but its box
+    // is the distractor's (IoU 1/3): wrong at every θ. Window 4 predicts tracker 7 (IoU 0.667):
+    // right for θ ∈ {0.50, 0.55, 0.60, 0.65}, wrong from 0.70 on.
+    let results = vec![
+        result("crossing", 3, Some(0.2), &[(1, 0.9), (7, 0.3), (9, 0.1)], Some(1)),
+        result("crossing", 4, Some(0.2), &[(1, 0.3), (7, 0.9), (9, 0.1)], Some(7)),
+    ];
+    let by_scenario = metrics::evaluate(std::slice::from_ref(&clip), &results, 3, MODEL);
+    let m = by_scenario
+        .get(&Scenario::CrossingVehicle)
+        .expect("the clip's scenario");
+    assert_eq!(m.counts.samples, 2);
+    assert!(close(m.acc_50, 0.5), "{:?}", m.acc_50);
+    assert!(close(m.acc_75, 0.0), "{:?}", m.acc_75);
+    assert!(close(m.macc, 4.0 / 20.0), "{:?}", m.macc);
+    // Per-track metrics take tracker 7 for the risk object (IoU ≥ 0.5), tracker 1 for a
+    // bystander: window 3 flags 1 (FP) and misses 7 (FN); window 4 flags 7 (TP).
+    assert_eq!(
+        (
+            m.counts.true_positives,
+            m.counts.false_positives,
+            m.counts.false_negatives
+        ),
+        (1, 1, 1)
+    );
+    // The counterfactual records name ground-truth tracks: no tracker id is judged by them.
+    assert_eq!(m.faithfulness, None);
+}
+
+#[test]
+fn a_risk_object_that_no_track_covers_is_a_miss_that_counts() {
+    let mut clip = tracked_crossing_clip();
+    clip.tracks.retain(|t| t.id != TrackId(7));
+    let results = vec![
+        result("crossing", 3, Some(0.2), &[(1, 0.9), (9, 0.1)], Some(1)),
+        result("crossing", 4, Some(0.2), &[(1, 0.9), (9, 0.95)], Some(9)),
+    ];
+    let by_scenario = metrics::evaluate(std::slice::from_ref(&clip), &results, 3, MODEL);
+    let m = by_scenario
+        .get(&Scenario::CrossingVehicle)
+        .expect("the clip's scenario");
+    // Both windows are still samples (the ground truth has its box); window 4's tracker 9 has
+    // IoU ≈ 0.538 with the risk box: right at θ = 0.50 only.
+    assert_eq!(m.counts.samples, 2);
+    assert!(close(m.acc_50, 0.5), "{:?}", m.acc_50);
+    assert!(close(m.macc, 1.0 / 20.0), "{:?}", m.macc);
 }

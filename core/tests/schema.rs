@@ -298,3 +298,24 @@ fn every_detections_object_has_the_same_required_keys_in_schema_and_serde() {
         required_keys_match_serde::<Detections>("detections", &doc, at, schema_at);
     }
 }
+
+#[test]
+fn a_tracked_data_set_satisfies_the_schema() {
+    let mut dataset = Dataset::valid();
+    tracked(&mut dataset);
+    dataset.manifest.tracking = Some(causeway_core::Tracking {
+        detections: causeway_core::DetectionSource::Detector,
+        detector: Some("causeway-detector-v1".into()),
+        detector_sha256: Some("0".repeat(64)),
+        tracker: "bytetrack".into(),
+        config: json!({"track_high_thresh": 0.5}),
+        source_dataset: "synth".into(),
+    });
+    assert_eq!(
+        schema_errors("manifest", &to_value(&dataset.manifest)),
+        Vec::<String>::new()
+    );
+    for clip in &dataset.clips {
+        assert_eq!(schema_errors("clip", &to_value(clip)), Vec::<String>::new());
+    }
+}

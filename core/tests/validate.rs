@@ -44,21 +44,21 @@ fn a_wrong_format_name_is_refused() {
 
 #[test]
 fn another_version_is_refused_without_judging_its_fields() {
-    // A version-2 file may have fields this reader does not know: that must not be reported as
+    // A version-3 file may have fields this reader does not know: that must not be reported as
     // unknown fields, only the version.
     let report = validate_edited(|root| {
         edit_text(
             root,
             "dataset.json",
-            "\"version\": 1,",
-            "\"version\": 2, \"lanes\": [],",
+            "\"version\": 2,",
+            "\"version\": 3, \"lanes\": [],",
         );
     });
     assert_only_problem(
         &report,
         Path::new("dataset.json"),
         "version",
-        "is 2; this reader reads only version 1",
+        "is 3; this reader reads versions 1 and 2",
     );
 }
 
@@ -628,4 +628,66 @@ fn with_an_image_probe_every_frame_of_the_wrong_size_is_reported() {
         "frames[3].image",
         "frames/000003.jpg is 640×480, but the dataset's image size is 320×192",
     );
+}
+
+#[test]
+fn a_tracked_clip_whose_labels_name_its_ground_truth_tracks_is_valid() {
+    let report = validate_changed(tracked);
+    assert!(report.is_ok(), "{}", lines(&report).join("\n"));
+}
+
+#[test]
+fn on_a_tracked_clip_a_risk_object_must_name_a_ground_truth_track() {
+    let report = validate_changed(|d| {
+        tracked(d);
+        d.clip_mut(CROSSING).risk_objects = vec![TrackId(100)];
+    });
+    assert_problem(
+        &report,
+        &clip_file(CROSSING),
+        "risk_objects[0]",
+        "names track 100, which is not in ground_truth.tracks",
+    );
+}
+
+#[test]
+fn a_ground_truth_box_outside_the_image_is_reported_under_its_own_path() {
+    let report = validate_changed(|d| {
+        tracked(d);
+        let clip = d.clip_mut(CROSSING);
+        let gt = clip.ground_truth.as_mut().expect("tracked");
+        gt.tracks[0].boxes[0].bbox[2] = 10_000.0;
+    });
+    assert_problem(
+        &report,
+        &clip_file(CROSSING),
+        "ground_truth.tracks[0].boxes[0].bbox",
+        "outside the image width",
+    );
+}
+
+#[test]
+fn a_version_1_file_may_not_use_what_version_2_added() {
+    let report = validate_changed(|d| {
+        tracked(d);
+        d.manifest.version = 1;
+    });
+    assert_problem(
+        &report,
+        &clip_file(CROSSING),
+        "ground_truth",
+        "is a version-2 field, but dataset.json says version 1",
+    );
+    assert_problem(
+        &report,
+        &clip_file(CROSSING),
+        "tracks[0].boxes[0].score",
+        "is a version-2 field",
+    );
+}
+
+#[test]
+fn a_version_1_file_without_the_new_fields_is_still_read() {
+    let report = validate_changed(|d| d.manifest.version = 1);
+    assert!(report.is_ok(), "{}", lines(&report).join("\n"));
 }

@@ -38,9 +38,9 @@ def _copy(src, dst):
 def test_a_dataset_of_another_version_is_refused_naming_the_file(tiny_dataset, tmp_path):
     root = _copy(tiny_dataset, tmp_path / "d")
     m = json.loads((root / "dataset.json").read_text())
-    m["version"] = 2
+    m["version"] = 3
     (root / "dataset.json").write_text(json.dumps(m))
-    with pytest.raises(DatasetError, match=r"dataset\.json.*(version|2)"):
+    with pytest.raises(DatasetError, match=r"dataset\.json.*(version|3)"):
         read_dataset(root)
 
 
@@ -82,3 +82,27 @@ def test_clips_are_judged_by_the_committed_json_schema(tiny_dataset, tmp_path):
     cpath.write_text(json.dumps(clip))
     with pytest.raises(DatasetError, match=r"tiny-0002/clip\.json: does not match the dataset schema"):
         read_dataset(root, splits=("train",))
+
+
+def test_a_tracked_clip_names_its_risk_objects_in_the_ground_truth_id_space(tiny_dataset, tmp_path):
+    """Version 2: a tracker's tracks replace `tracks`; the labels keep naming the ground truth's
+    own tracks, kept under `ground_truth` (docs/dataset-format.md, "Two id spaces")."""
+    root = _copy(tiny_dataset, tmp_path / "d")
+    clip_path = next(p for p in sorted((root / "clips").glob("*/clip.json"))
+                     if json.loads(p.read_text())["risk_objects"])
+    doc = json.loads(clip_path.read_text())
+    truth = doc["tracks"]
+    doc["ground_truth"] = {"tracks": truth}
+    doc["tracks"] = [{**t, "id": t["id"] + 100,
+                      "boxes": [{**b, "score": 0.9, "visibility": 1.0} for b in t["boxes"]]} for t in truth]
+    clip_path.write_text(json.dumps(doc))
+    ds = read_dataset(root, splits=("train", "val", "test"))
+    clip = next(c for s in ds.clips.values() for c in s if c.id == doc["id"])
+    assert not clip.tracks_are_labelled
+    assert [t.id for t in clip.ground_truth] == [t["id"] for t in truth]
+    assert all(t.id >= 100 for t in clip.tracks)
+    # A risk id that only a tracker track has is refused, naming the label tracks.
+    doc["risk_objects"] = [doc["tracks"][0]["id"]]
+    clip_path.write_text(json.dumps(doc))
+    with pytest.raises(DatasetError, match="label tracks"):
+        read_dataset(root, splits=("train", "val", "test"))

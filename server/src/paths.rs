@@ -11,6 +11,8 @@ pub const HOME_ENV: &str = "CAUSEWAY_HOME";
 pub const ORT_DYLIB_ENV: &str = "ORT_DYLIB_PATH";
 /// The reference model, relative to the repository root.
 pub const DEFAULT_MODEL: &str = "models/causeway-synth-v2.onnx";
+/// The shipped detector (docs/detector-contract.md), relative to the repository root.
+pub const DEFAULT_DETECTOR: &str = "models/causeway-detector-v1.onnx";
 /// Where `pip install onnxruntime==1.31.1 --target $CAUSEWAY_HOME/onnxruntime` puts the library.
 pub const ONNXRUNTIME_UNDER_HOME: &str = "onnxruntime/onnxruntime/capi/libonnxruntime.so.1.31.1";
 
@@ -36,7 +38,16 @@ pub fn default_dataset_dir() -> PathBuf {
 /// upwards (so it works from the repository root and from inside a crate directory); if no
 /// ancestor has it, the relative path itself, which then fails with a clear "not found".
 pub fn default_model() -> PathBuf {
-    let relative = Path::new(DEFAULT_MODEL);
+    find_upwards(DEFAULT_MODEL)
+}
+
+/// The shipped detector, `models/causeway-detector-v1.onnx`, found as [`default_model`] is.
+pub fn default_detector() -> PathBuf {
+    find_upwards(DEFAULT_DETECTOR)
+}
+
+fn find_upwards(relative: &str) -> PathBuf {
+    let relative = Path::new(relative);
     if let Ok(cwd) = std::env::current_dir() {
         for dir in cwd.ancestors() {
             let candidate = dir.join(relative);

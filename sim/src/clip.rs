@@ -379,6 +379,7 @@ pub fn generate_clip(
                         frame: f as u32,
                         bbox: v.bbox.map(r2f),
                         visibility: r2f(v.visibility),
+                        score: None,
                     })
             })
             .collect();
@@ -461,6 +462,7 @@ pub fn generate_clip(
         frames,
         tracks,
         counterfactuals,
+        ground_truth: None,
     };
 
     let mut jpegs = Vec::with_capacity(n);

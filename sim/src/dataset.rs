@@ -262,6 +262,7 @@ pub fn manifest(seed: u64, config: &SimConfig, scenarios: &[Scenario]) -> Datase
             seed,
             config: config.to_json(),
         }),
+        tracking: None,
     }
 }
 

@@ -1,5 +1,7 @@
 //! `clip.json`, structure: frames (indices, timestamps, images, ego, bird's-eye view) and
-//! tracks. The labels (cause, risk set, window, counterfactuals) are in [`super::labels`].
+//! tracks, the labels' own (`ground_truth.tracks`) too when a tracker made `tracks`. The
+//! labels (cause, risk set, window, counterfactuals) are in [`super::labels`]; they and the
+//! bird's-eye view are checked against the label tracks ([`Clip::label_tracks`]).
 
 use std::collections::HashMap;
 use std::path::{Component, Path};
@@ -21,9 +23,49 @@ pub(super) fn check(clip: &Clip, manifest: &DatasetManifest, findings: &mut Find
         findings.add("frames", "is empty; a clip has at least one frame");
     }
     check_frames(clip, manifest, findings);
-    let tracks = check_tracks(clip, manifest, findings);
-    check_bev(clip, &tracks, findings);
-    labels::check(clip, &tracks, findings);
+    check_version_fields(clip, manifest, findings);
+    let tracks = check_tracks("tracks", &clip.tracks, clip, manifest, findings);
+    let label_tracks = match &clip.ground_truth {
+        Some(gt) => {
+            if gt.tracks.is_empty() && !clip.risk_objects.is_empty() {
+                findings.add(
+                    "ground_truth.tracks",
+                    "is empty, but risk_objects names tracks (they are ground-truth track ids)",
+                );
+            }
+            check_tracks("ground_truth.tracks", &gt.tracks, clip, manifest, findings)
+        }
+        None => tracks,
+    };
+    check_bev(clip, &label_tracks, findings);
+    labels::check(clip, &label_tracks, findings);
+}
+
+/// A file that says version 1 may not use what version 2 added: a version-1 reader would
+/// misread it (it would take a tracker's tracks for the labels' own).
+fn check_version_fields(clip: &Clip, manifest: &DatasetManifest, findings: &mut Findings) {
+    if manifest.version >= 2 {
+        return;
+    }
+    if clip.ground_truth.is_some() {
+        findings.add(
+            "ground_truth",
+            "is a version-2 field, but dataset.json says version 1",
+        );
+    }
+    let scored = clip.tracks.iter().enumerate().find_map(|(t, track)| {
+        track
+            .boxes
+            .iter()
+            .position(|b| b.score.is_some())
+            .map(|b| (t, b))
+    });
+    if let Some((t, b)) = scored {
+        findings.add(
+            format!("tracks[{t}].boxes[{b}].score"),
+            "is a version-2 field, but dataset.json says version 1",
+        );
+    }
 }
 
 /// Track id → position in `tracks` (the first, when ids repeat).
@@ -181,15 +223,22 @@ pub(super) fn check_images(
     }
 }
 
-fn check_tracks(clip: &Clip, manifest: &DatasetManifest, findings: &mut Findings) -> TrackIndex {
+/// The track rules for one list (`tracks`, or `ground_truth.tracks` under `field`).
+fn check_tracks(
+    field: &str,
+    list: &[Track],
+    clip: &Clip,
+    manifest: &DatasetManifest,
+    findings: &mut Findings,
+) -> TrackIndex {
     let mut index = TrackIndex::new();
     let frame_count = Some(clip.frames.len());
-    for (t, track) in clip.tracks.iter().enumerate() {
-        let at = format!("tracks[{t}]");
+    for (t, track) in list.iter().enumerate() {
+        let at = format!("{field}[{t}]");
         if let Some(first) = index.get(&track.id) {
             findings.add(
                 format!("{at}.id"),
-                format!("{} is also the id of tracks[{first}]", track.id),
+                format!("{} is also the id of {field}[{first}]", track.id),
             );
         } else {
             index.insert(track.id, t);
@@ -213,13 +262,16 @@ fn check_tracks(clip: &Clip, manifest: &DatasetManifest, findings: &mut Findings
             previous = Some(bx.frame);
             check_bbox(findings, &format!("{at}.bbox"), bx.bbox, manifest.image);
             check_fraction(findings, &format!("{at}.visibility"), bx.visibility);
+            if let Some(score) = bx.score {
+                check_fraction(findings, &format!("{at}.score"), score);
+            }
         }
     }
     index
 }
 
 /// Each frame's bird's-eye view lists every agent once, with sane numbers; when a frame has a
-/// view, every track boxed in that frame is in it, with the track's category.
+/// view, every label track boxed in that frame is in it, with the track's category.
 fn check_bev(clip: &Clip, tracks: &TrackIndex, findings: &mut Findings) {
     for (i, frame) in clip.frames.iter().enumerate() {
         let mut seen: HashMap<TrackId, usize> = HashMap::new();
@@ -260,7 +312,9 @@ fn check_bev(clip: &Clip, tracks: &TrackIndex, findings: &mut Findings) {
                     );
                 }
             }
-            if let Some(track) = tracks.get(&agent.id).and_then(|&t| clip.tracks.get(t))
+            if let Some(track) = tracks
+                .get(&agent.id)
+                .and_then(|&t| clip.label_tracks().get(t))
                 && track.category != agent.category
             {
                 findings.add(
@@ -275,12 +329,17 @@ fn check_bev(clip: &Clip, tracks: &TrackIndex, findings: &mut Findings) {
         if frame.bev.is_empty() {
             continue;
         }
-        for (t, track) in clip.tracks.iter().enumerate() {
+        let field = if clip.ground_truth.is_some() {
+            "ground_truth.tracks"
+        } else {
+            "tracks"
+        };
+        for (t, track) in clip.label_tracks().iter().enumerate() {
             if has_box_at(track, i) && !seen.contains_key(&track.id) {
                 findings.add(
                     format!("frames[{i}].bev"),
                     format!(
-                        "has no agent {}, but tracks[{t}] has a box in this frame \
+                        "has no agent {}, but {field}[{t}] has a box in this frame \
                          (the view lists every agent)",
                         track.id
                     ),

@@ -59,7 +59,14 @@ fn check_risk_objects(clip: &Clip, tracks: &TrackIndex, findings: &mut Findings)
         if !tracks.contains_key(id) {
             findings.add(
                 at.as_str(),
-                format!("names track {id}, which is not in tracks"),
+                format!(
+                    "names track {id}, which is not in {}",
+                    if clip.ground_truth.is_some() {
+                        "ground_truth.tracks"
+                    } else {
+                        "tracks"
+                    }
+                ),
             );
         }
         if let Some(first) = seen.insert(*id, i) {
@@ -183,7 +190,14 @@ fn check_counterfactuals(
             if !tracks.contains_key(id) {
                 findings.add(
                     format!("{at}.removed[{r}]"),
-                    format!("names track {id}, which is not in tracks"),
+                    format!(
+                        "names track {id}, which is not in {}",
+                        if clip.ground_truth.is_some() {
+                            "ground_truth.tracks"
+                        } else {
+                            "tracks"
+                        }
+                    ),
                 );
             }
             if !removed.insert(*id) {

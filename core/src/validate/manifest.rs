@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use crate::dataset::{DatasetManifest, FORMAT_NAME, FORMAT_VERSION};
+use crate::dataset::{DatasetManifest, FORMAT_NAME, READABLE_VERSIONS};
 use crate::io::MANIFEST_FILE;
 
 use super::{Findings, Problem, json};
@@ -63,19 +63,28 @@ fn check_identity(value: &serde_json::Value, findings: &mut Findings) -> bool {
             ok = false;
         }
     }
+    let readable = || {
+        READABLE_VERSIONS
+            .iter()
+            .map(u32::to_string)
+            .collect::<Vec<_>>()
+            .join(" and ")
+    };
     match object.get("version") {
-        Some(v) if v.as_u64() == Some(u64::from(FORMAT_VERSION)) => {}
+        Some(v)
+            if v.as_u64()
+                .is_some_and(|v| READABLE_VERSIONS.iter().any(|&r| u64::from(r) == v)) => {}
         Some(other) => {
             findings.add(
                 "version",
-                format!("is {other}; this reader reads only version {FORMAT_VERSION}"),
+                format!("is {other}; this reader reads versions {}", readable()),
             );
             ok = false;
         }
         None => {
             findings.add(
                 "version",
-                format!("is missing; this reader reads only version {FORMAT_VERSION}"),
+                format!("is missing; this reader reads versions {}", readable()),
             );
             ok = false;
         }

@@ -64,6 +64,7 @@ pub fn manifest() -> DatasetManifest {
             seed: 7,
             config: serde_json::json!({"clips": 3, "scenarios": {"crossing_vehicle": 1}}),
         }),
+        tracking: None,
     }
 }
 
@@ -133,6 +134,7 @@ fn boxes(frames: std::ops::Range<u32>, at: impl Fn(u32) -> [f32; 4]) -> Vec<Trac
             frame: f,
             bbox: at(f),
             visibility: 0.9,
+            score: None,
         })
         .collect()
 }
@@ -193,6 +195,7 @@ pub fn crossing_clip() -> Clip {
                 speed_mps: speeds,
             },
         ],
+        ground_truth: None,
     }
 }
 
@@ -227,6 +230,7 @@ pub fn go_clip() -> Clip {
             behaviour: all_go(),
             speed_mps: vec![8.0; FRAMES as usize],
         }],
+        ground_truth: None,
     }
 }
 
@@ -254,6 +258,7 @@ pub fn red_light_clip() -> Clip {
             behaviour: factual,
             speed_mps: speeds,
         }],
+        ground_truth: None,
     }
 }
 
@@ -381,4 +386,19 @@ pub fn assert_problem(report: &Report, file: &Path, field: &str, reason: &str) {
         file.display(),
         lines(report).join("\n")
     );
+}
+
+/// The crossing clip with its tracks made by a "tracker": other ids, the labels' own tracks
+/// kept under `ground_truth`.
+pub fn tracked(dataset: &mut Dataset) {
+    let clip = dataset.clip_mut(CROSSING);
+    let truth = clip.tracks.clone();
+    for (k, track) in clip.tracks.iter_mut().enumerate() {
+        track.id = TrackId(100 + k as u32);
+        for b in &mut track.boxes {
+            b.visibility = 1.0;
+            b.score = Some(0.9);
+        }
+    }
+    clip.ground_truth = Some(causeway_core::GroundTruthTracks { tracks: truth });
 }

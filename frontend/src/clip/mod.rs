@@ -376,6 +376,7 @@ mod tests {
                     frame,
                     bbox: [0.0, 0.0, 10.0, 10.0],
                     visibility: 1.0,
+                    score: None,
                 })
                 .collect(),
         }

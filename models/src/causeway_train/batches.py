@@ -214,9 +214,14 @@ class WindowSet(TorchDataset):
     def removal_records(self, w: Window) -> list[tuple[list[int], int]]:
         """(object indices, counterfactual label at the window's last frame) for each
         counterfactual record of the clip whose removed tracks are all objects of the window."""
+        clip = self.clips[w.clip]
+        if not clip.tracks_are_labelled and clip.counterfactuals:
+            # The records name ground-truth tracks; a tracker's ids are another space.
+            raise ValueError(f"clip {clip.id}: its tracks come from a tracker, so its counterfactual "
+                             "records do not name them; train it go/stop only (--scheme matched)")
         index = {tid: k for k, tid in enumerate(w.track_ids)}
         out = []
-        for cf in self.clips[w.clip].counterfactuals:
+        for cf in clip.counterfactuals:
             if all(tid in index for tid in cf.removed):
                 out.append(([index[tid] for tid in cf.removed], cf.behaviours[w.end]))
         return out

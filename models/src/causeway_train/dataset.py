@@ -24,7 +24,10 @@ import numpy as np
 from PIL import Image
 
 FORMAT_NAME = "causeway-dataset"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+# Version 2 only added optional fields (a clip's `ground_truth`, a box's `score`, the
+# manifest's `tracking`), so a version-1 file reads the same (docs/dataset-format.md).
+READABLE_VERSIONS = (1, 2)
 GO, STOP = 0, 1
 BEHAVIOURS = {"go": GO, "stop": STOP}
 SPLITS = ("train", "val", "test")
@@ -75,6 +78,15 @@ class Clip:
     tracks: list[Track]
     directory: Path
     counterfactuals: list[Counterfactual] = field(default_factory=list)
+    # Version 2: the labels' own tracks when a tracker made `tracks`. Then `risk_objects` and
+    # `counterfactuals` name these, in their own id space: a tracker's track 3 is not
+    # ground-truth track 3.
+    ground_truth: list[Track] | None = None
+
+    @property
+    def tracks_are_labelled(self) -> bool:
+        """Do `tracks` share the labels' ids (no separate ground truth)?"""
+        return self.ground_truth is None
 
 
 @dataclass
@@ -160,8 +172,8 @@ def parse_manifest(doc: dict, path: Path) -> Manifest:
     if fmt != FORMAT_NAME:
         raise DatasetError(f"{where}: format is {fmt!r}, expected {FORMAT_NAME!r}")
     version = _get(doc, "version", int, where)
-    if version != FORMAT_VERSION:
-        raise DatasetError(f"{where}: version {version} is not the supported {FORMAT_VERSION}")
+    if version not in READABLE_VERSIONS:
+        raise DatasetError(f"{where}: version {version} is not one of the supported {READABLE_VERSIONS}")
     image = _get(doc, "image", dict, where)
     width, height = _get(image, "width", int, where + ": image"), _get(image, "height", int, where + ": image")
     if width <= 0 or height <= 0:
@@ -210,31 +222,17 @@ def parse_clip(doc: dict, path: Path, manifest: Manifest, expected_id: str) -> C
             raise DatasetError(f"{fw}: image path {image!r} must stay inside the clip directory")
         images.append(image)
         behaviours.append(BEHAVIOURS[behaviour])
-    tracks = []
-    for j, tr in enumerate(_get(doc, "tracks", list, where)):
-        tw = f"{where}: tracks[{j}]"
-        tid = _get(tr, "id", int, tw)
-        boxes: dict[int, tuple[float, float, float, float]] = {}
-        for k, b in enumerate(_get(tr, "boxes", list, tw)):
-            bw = f"{tw}.boxes[{k}]"
-            frame = _get(b, "frame", int, bw)
-            if not 0 <= frame < len(frames):
-                raise DatasetError(f"{bw}: frame {frame} is outside the clip's {len(frames)} frames")
-            bbox = _get(b, "bbox", list, bw)
-            if len(bbox) != 4 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in bbox):
-                raise DatasetError(f"{bw}: bbox {bbox!r} is not four finite numbers")
-            x1, y1, x2, y2 = (float(v) for v in bbox)
-            if not (x1 < x2 and y1 < y2):
-                raise DatasetError(f"{bw}: bbox {bbox!r} is not x1 < x2, y1 < y2")
-            boxes[frame] = (x1, y1, x2, y2)
-        tracks.append(Track(id=tid, category=_get(tr, "category", str, tw), boxes=boxes))
-    ids = [t.id for t in tracks]
-    if len(set(ids)) != len(ids):
-        raise DatasetError(f"{where}: duplicate track ids")
+    tracks = _parse_tracks(_get(doc, "tracks", list, where), f"{where}: tracks", len(frames))
+    ground_truth = None
+    if doc.get("ground_truth") is not None:
+        gt = _get(doc, "ground_truth", dict, where)
+        ground_truth = _parse_tracks(_get(gt, "tracks", list, where + ": ground_truth"),
+                                     f"{where}: ground_truth.tracks", len(frames))
+    ids = [t.id for t in (ground_truth if ground_truth is not None else tracks)]
     risk = _get(doc, "risk_objects", list, where)
     for r in risk:
         if not isinstance(r, int) or r not in ids:
-            raise DatasetError(f"{where}: risk object {r!r} is not one of the clip's tracks")
+            raise DatasetError(f"{where}: risk object {r!r} is not one of the clip's label tracks")
     lw = doc.get("labelled_window")
     window = None
     if lw is not None:
@@ -265,7 +263,33 @@ def parse_clip(doc: dict, path: Path, manifest: Manifest, expected_id: str) -> C
         tracks=tracks,
         directory=path.parent,
         counterfactuals=counterfactuals,
+        ground_truth=ground_truth,
     )
+
+
+def _parse_tracks(docs: list, where: str, frame_count: int) -> list[Track]:
+    tracks = []
+    for j, tr in enumerate(docs):
+        tw = f"{where}[{j}]"
+        tid = _get(tr, "id", int, tw)
+        boxes: dict[int, tuple[float, float, float, float]] = {}
+        for k, b in enumerate(_get(tr, "boxes", list, tw)):
+            bw = f"{tw}.boxes[{k}]"
+            frame = _get(b, "frame", int, bw)
+            if not 0 <= frame < frame_count:
+                raise DatasetError(f"{bw}: frame {frame} is outside the clip's {frame_count} frames")
+            bbox = _get(b, "bbox", list, bw)
+            if len(bbox) != 4 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in bbox):
+                raise DatasetError(f"{bw}: bbox {bbox!r} is not four finite numbers")
+            x1, y1, x2, y2 = (float(v) for v in bbox)
+            if not (x1 < x2 and y1 < y2):
+                raise DatasetError(f"{bw}: bbox {bbox!r} is not x1 < x2, y1 < y2")
+            boxes[frame] = (x1, y1, x2, y2)
+        tracks.append(Track(id=tid, category=_get(tr, "category", str, tw), boxes=boxes))
+    ids = [t.id for t in tracks]
+    if len(set(ids)) != len(ids):
+        raise DatasetError(f"{where}: duplicate track ids")
+    return tracks
 
 
 def read_dataset(root: Path | str, splits=("train", "val"), schema: Path | None = None,

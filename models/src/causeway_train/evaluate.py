@@ -76,8 +76,13 @@ def is_risk_sample(clip: Clip, end: int) -> bool:
     lw = clip.labelled_window
     if not clip.risk_objects or lw is None or not lw[0] <= end <= lw[1] or clip.behaviours[end] != STOP:
         return False
-    tracks = {t.id: t for t in clip.tracks}
+    tracks = {t.id: t for t in label_tracks(clip)}
     return any(end in tracks[r].boxes for r in clip.risk_objects if r in tracks)
+
+
+def label_tracks(clip: Clip):
+    """The tracks `risk_objects` name: the ground truth's when a tracker made `tracks`."""
+    return clip.ground_truth if clip.ground_truth is not None else clip.tracks
 
 
 def risk_samples(windows: WindowSet) -> list[int]:
@@ -122,12 +127,13 @@ def acc_tally(clips: list[Clip], results: dict[tuple[str, int], dict[int, float]
     tallies: dict[str, dict] = {}
     for clip in clips:
         tracks = {tr.id: tr for tr in clip.tracks}
+        truth = {tr.id: tr for tr in label_tracks(clip)}
         for end in range(t - 1, len(clip.images)):
             if not is_risk_sample(clip, end):
                 continue
             for key in (clip.scenario, "all"):
                 tallies.setdefault(key, {"samples": 0, "samples_with_result": 0, "correct": [0] * 10})
-            gt = [tracks[r].boxes[end] for r in clip.risk_objects if r in tracks and end in tracks[r].boxes]
+            gt = [truth[r].boxes[end] for r in clip.risk_objects if r in truth and end in truth[r].boxes]
             found = results.get((clip.id, end))
             best = None
             if found is not None:

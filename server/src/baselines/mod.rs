@@ -22,8 +22,13 @@
 //! `factual_p_go` is `None`: baselines have no model of the driver. Each baseline has a
 //! `fn(&Clip, WindowRef) -> WindowResult` form with default parameters, for the evaluation
 //! table's list, and a parameterised form.
+//!
+//! Range, position and TTC read the simulator's bird's-eye view, which names the *label*
+//! tracks. On a clip whose tracks a tracker made (`Clip::tracks_are_labelled` false) a tracker
+//! id means nothing there, so [`bev_agent`] finds no agent and those baselines abstain (range
+//! falls back to image geometry) instead of reading another object's state.
 
-use causeway_core::{Clip, Frame, Track, TrackId, TrackScore, WindowRef, WindowResult};
+use causeway_core::{BevAgent, Clip, Frame, Track, TrackId, TrackScore, WindowRef, WindowResult};
 
 pub mod largest;
 pub mod position;
@@ -49,6 +54,15 @@ pub(crate) fn candidates(clip: &Clip, window: WindowRef) -> Vec<&Track> {
         .collect();
     tracks.sort_by_key(|t| t.id);
     tracks
+}
+
+/// The bird's-eye agent of a track in `frame`: `None` when the frame has none, or when the
+/// clip's tracks are a tracker's (their ids are not the view's).
+pub(crate) fn bev_agent<'c>(clip: &Clip, frame: &'c Frame, track: TrackId) -> Option<&'c BevAgent> {
+    if !clip.tracks_are_labelled() {
+        return None;
+    }
+    frame.bev.iter().find(|a| a.id == track)
 }
 
 /// The frame with this index, if the clip has it.

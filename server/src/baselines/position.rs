@@ -62,7 +62,7 @@ pub fn position_with(clip: &Clip, window: WindowRef, params: &PositionParams) ->
         .iter()
         .map(|t| {
             let score = last
-                .and_then(|f| f.bev.iter().find(|a| a.id == t.id).map(|a| (f, a)))
+                .and_then(|f| super::bev_agent(clip, f, t.id).map(|a| (f, a)))
                 .map_or(0.0, |(f, a)| rule_score(f, a, params));
             (t.id, score as f32)
         })

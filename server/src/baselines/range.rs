@@ -23,7 +23,7 @@ pub fn range(clip: &Clip, window: WindowRef) -> WindowResult {
         tracks
             .iter()
             .map(|t| {
-                let agent: &BevAgent = f.bev.iter().find(|a| a.id == t.id)?;
+                let agent: &BevAgent = super::bev_agent(clip, f, t.id)?;
                 let d = (agent.x_m - f.ego.x_m).hypot(agent.y_m - f.ego.y_m);
                 Some((t.id, (1.0 / (1.0 + d / HALF_SCORE_DISTANCE_M)) as f32))
             })

@@ -155,6 +155,7 @@ impl ClipBuilder {
                         frame,
                         bbox: a.bbox,
                         visibility: 1.0,
+                        score: None,
                     })
                     .collect(),
             })
@@ -168,6 +169,7 @@ impl ClipBuilder {
             frames,
             tracks,
             counterfactuals: vec![],
+            ground_truth: None,
         }
     }
 }

@@ -68,7 +68,7 @@ pub fn ttc_with(clip: &Clip, window: WindowRef, params: &TtcParams) -> WindowRes
     let scores = tracks
         .iter()
         .map(|t| {
-            let agent = last.and_then(|f| f.bev.iter().find(|a| a.id == t.id).map(|a| (f, a)));
+            let agent = last.and_then(|f| super::bev_agent(clip, f, t.id).map(|a| (f, a)));
             let score = agent
                 .and_then(|(f, a)| time_to_collision(&ego_box(f, ego_speed, params), a, params))
                 .map_or(0.0, |t| 1.0 - t / params.horizon_s);

@@ -10,6 +10,7 @@ pub mod import;
 pub mod infer;
 pub mod serve;
 pub mod simulate;
+pub mod track;
 pub mod user;
 pub mod validate;
 
@@ -32,6 +33,9 @@ pub enum Command {
     Simulate(simulate::Args),
     /// Check a data set directory against the dataset contract; lists every problem found.
     Validate(validate::Args),
+    /// Track a data set's objects (a detector on its frames, or its detections.json) into a new
+    /// data set whose tracks are the tracker's; its ground truth is kept apart for scoring.
+    Track(track::Args),
     /// Validate a data set and store it in the database (one transaction; re-import is a no-op).
     Import(import::Args),
     /// Print the side-by-side table of every method × scenario on a split against ground truth.
@@ -51,6 +55,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Demo(args) => demo::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Validate(args) => validate::run(args),
+        Command::Track(args) => track::run(args),
         Command::Import(args) => import::run(args),
         Command::Evaluate(args) => evaluate::run(args),
         Command::Infer(args) => infer::run(args),

@@ -120,6 +120,7 @@ mod tests {
                 test: vec![],
             },
             generator: None,
+            tracking: None,
         };
         io::write_manifest(root, &manifest).expect("write manifest");
         for id in ids {
@@ -148,6 +149,7 @@ mod tests {
                 frames,
                 tracks: vec![],
                 counterfactuals: vec![],
+                ground_truth: None,
             };
             io::write_clip(root, &clip).expect("write clip");
             for frame in &clip.frames {

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::Context as _;
 use causeway_core::{
     Behaviour, BevAgent, Category, Cause, Clip, ClipId, Counterfactual, EgoState, Frame,
-    FrameRange, ImageSize, Scenario, Split, Track, TrackBox, TrackId,
+    FrameRange, GroundTruthTracks, ImageSize, Scenario, Split, Track, TrackBox, TrackId,
 };
 use sqlx::{Acquire, Executor, Sqlite};
 
@@ -159,7 +159,9 @@ type ClipRaw = (
     i64,
     i64,
     String,
+    Option<String>,
 );
+type BoxRaw = (i64, i64, f64, f64, f64, f64, f64, Option<f64>);
 type FrameRaw = (i64, f64, String, f64, f64, f64, f64, f64, String, String);
 
 /// Rebuilds clip `key` from the store; `Ok(None)` when there is no such clip.
@@ -173,14 +175,16 @@ pub async fn load_clip<'a>(
         .context("cannot get a database connection")?;
     let head: Option<ClipRaw> = sqlx::query_as(
         "SELECT c.dataset_id, c.clip_id, c.split, c.scenario, c.cause, c.labelled_start, c.labelled_end,
-                c.fps, c.image_width, c.image_height, d.root
+                c.fps, c.image_width, c.image_height, d.root, c.ground_truth
          FROM clips c JOIN datasets d ON d.id = c.dataset_id WHERE c.id = ?",
     )
     .bind(key.0)
     .fetch_optional(&mut *conn)
     .await
     .with_context(|| format!("cannot read clip {}", key.0))?;
-    let Some((dataset, clip_id, split, scenario, cause, ls, le, fps, w, h, root)) = head else {
+    let Some((dataset, clip_id, split, scenario, cause, ls, le, fps, w, h, root, ground_truth)) =
+        head
+    else {
         return Ok(None);
     };
     let id = ClipId::parse(clip_id).context("database column clips.clip_id")?;
@@ -229,8 +233,8 @@ pub async fn load_clip<'a>(
             .fetch_all(&mut *conn)
             .await
             .with_context(context)?;
-    let box_rows: Vec<(i64, i64, f64, f64, f64, f64, f64)> = sqlx::query_as(
-        "SELECT track_id, frame_index, x1, y1, x2, y2, visibility FROM boxes WHERE clip = ?
+    let box_rows: Vec<BoxRaw> = sqlx::query_as(
+        "SELECT track_id, frame_index, x1, y1, x2, y2, visibility, score FROM boxes WHERE clip = ?
          ORDER BY track_id, frame_index",
     )
     .bind(key.0)
@@ -238,12 +242,13 @@ pub async fn load_clip<'a>(
     .await
     .with_context(context)?;
     let mut boxes_by_track: HashMap<i64, Vec<TrackBox>> = HashMap::new();
-    for (track, frame, x1, y1, x2, y2, visibility) in box_rows {
+    for (track, frame, x1, y1, x2, y2, visibility, score) in box_rows {
         // f32 → REAL → f32 is exact, so boxes come back bit for bit.
         boxes_by_track.entry(track).or_default().push(TrackBox {
             frame: to_u32(frame, "boxes.frame_index")?,
             bbox: [x1 as f32, y1 as f32, x2 as f32, y2 as f32],
             visibility: visibility as f32,
+            score: score.map(|s| s as f32),
         });
     }
     let tracks = track_rows
@@ -308,6 +313,9 @@ pub async fn load_clip<'a>(
             frames,
             tracks,
             counterfactuals,
+            ground_truth: ground_truth
+                .map(|text| parse_json::<GroundTruthTracks>(&text, "clips.ground_truth"))
+                .transpose()?,
         },
     }))
 }

@@ -240,8 +240,8 @@ async fn insert_clip(
 ) -> anyhow::Result<ClipKey> {
     let key: i64 = sqlx::query_scalar(
         "INSERT INTO clips (dataset_id, clip_id, split, scenario, cause, labelled_start, labelled_end,
-                            fps, image_width, image_height)
-         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING id",
+                            fps, image_width, image_height, ground_truth)
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) RETURNING id",
     )
     .bind(dataset.0)
     .bind(clip.id.as_str())
@@ -253,6 +253,7 @@ async fn insert_clip(
     .bind(manifest.fps)
     .bind(manifest.image.width)
     .bind(manifest.image.height)
+    .bind(clip.ground_truth.as_ref().map(serde_json::to_string).transpose()?)
     .fetch_one(&mut *conn)
     .await?;
 
@@ -312,7 +313,7 @@ async fn insert_clip(
         .collect();
     for chunk in box_rows.chunks(ROWS_PER_STATEMENT) {
         let mut q = QueryBuilder::<Sqlite>::new(
-            "INSERT INTO boxes (clip, track_id, frame_index, x1, y1, x2, y2, visibility) ",
+            "INSERT INTO boxes (clip, track_id, frame_index, x1, y1, x2, y2, visibility, score) ",
         );
         q.push_values(chunk, |mut row, (track, b)| {
             row.push_bind(key)
@@ -322,7 +323,8 @@ async fn insert_clip(
                 .push_bind(b.bbox[1])
                 .push_bind(b.bbox[2])
                 .push_bind(b.bbox[3])
-                .push_bind(b.visibility);
+                .push_bind(b.visibility)
+                .push_bind(b.score);
         });
         q.build().execute(&mut *conn).await?;
     }

@@ -206,6 +206,7 @@ mod tests {
             frame: f,
             bbox: [x1, 2.0, x1 + 4.0, 6.0],
             visibility: 1.0,
+            score: None,
         };
         let clip = Clip {
             id: ClipId::parse("unit").expect("id"),
@@ -220,6 +221,7 @@ mod tests {
                 boxes: vec![bbox(0, 4.0), bbox(2, 8.0)],
             }],
             counterfactuals: Vec::new(),
+            ground_truth: None,
         };
         // White frames at 16×8: after normalisation every pixel is (1 - 0.5) / 0.25 = 2.
         let images = (0..3)

@@ -130,6 +130,15 @@ pub async fn evaluate_with(
         let mut clip = loaded.clip;
         if let Some(label) = overrides.get(&clip.id) {
             clip.risk_objects = label.risk_objects.clone();
+            // A reviewer labels the tracks the explorer shows, so on a tracked clip the label
+            // names the tracker's tracks: they become the label tracks (scored by their boxes,
+            // like any ground truth); the data set's counterfactuals no longer apply.
+            if !clip.tracks_are_labelled() {
+                clip.ground_truth = Some(causeway_core::GroundTruthTracks {
+                    tracks: clip.tracks.clone(),
+                });
+                clip.counterfactuals.clear();
+            }
             clip.cause = match label.cause {
                 LabelCause::Object => Cause::Object,
                 LabelCause::TrafficLight => Cause::TrafficLight,

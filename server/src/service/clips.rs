@@ -16,7 +16,7 @@ use causeway_core::api::{
 };
 use causeway_core::metrics::iou;
 use causeway_core::{
-    Cause, Clip, ClipId, Operator, RemovalSet, Scenario, Split, TrackId, TrackScore, WindowRef,
+    Cause, Clip, ClipId, Operator, RemovalSet, Scenario, Split, Track, TrackId, TrackScore, WindowRef,
     WindowResult, decision,
 };
 
@@ -142,30 +142,42 @@ pub fn disagrees(clip: &Clip, label: &ReviewLabel) -> bool {
     dataset != reviewed
 }
 
-/// Is `predicted` a ground-truth risk object at `frame`, by identity or box IoU above `iou_at`?
+/// The tracks a clip's effective ground truth names: a reviewer labels the tracks the explorer
+/// shows (`tracks`); the data set's risk set names its label tracks (`Clip::label_tracks`).
+pub fn truth_tracks<'c>(clip: &'c Clip, label: Option<&ReviewLabel>) -> &'c [Track] {
+    match label {
+        Some(_) => &clip.tracks,
+        None => clip.label_tracks(),
+    }
+}
+
+/// Is `predicted` a ground-truth risk object at `frame`, by identity (when both name the same
+/// tracks) or box IoU above `iou_at`?
 fn matches_truth(
     clip: &Clip,
     frame: u32,
     predicted: TrackId,
     truth: &[TrackId],
+    truth_tracks: &[Track],
     iou_at: f32,
 ) -> bool {
-    if truth.contains(&predicted) {
+    let same_space = std::ptr::eq(truth_tracks, clip.tracks.as_slice());
+    if same_space && truth.contains(&predicted) {
         return true;
     }
-    let box_of = |t: TrackId| {
-        clip.tracks
+    let box_in = |tracks: &[Track], t: TrackId| {
+        tracks
             .iter()
             .find(|tr| tr.id == t)
             .and_then(|tr| tr.box_at(frame))
             .map(|b| b.bbox)
     };
-    let Some(pred) = box_of(predicted) else {
+    let Some(pred) = box_in(&clip.tracks, predicted) else {
         return false;
     };
     truth
         .iter()
-        .filter_map(|t| box_of(*t))
+        .filter_map(|t| box_in(truth_tracks, *t))
         .any(|gt| iou(pred, gt) > iou_at)
 }
 
@@ -194,7 +206,11 @@ pub fn judge(
         (true, None) => Verdict::Correct,
         (true, Some(_)) => Verdict::Wrong,
         (false, None) => Verdict::Abstained,
-        (false, Some(p)) if matches_truth(clip, frame, p, truth, iou_at) => Verdict::Correct,
+        (false, Some(p))
+            if matches_truth(clip, frame, p, truth, truth_tracks(clip, label), iou_at) =>
+        {
+            Verdict::Correct
+        }
         (false, Some(_)) => Verdict::Wrong,
     };
     let mut buckets = Vec::new();

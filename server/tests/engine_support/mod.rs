@@ -104,6 +104,7 @@ pub fn test_clip() -> Clip {
                         frame: *f,
                         bbox: [x1 + dx, *y1, (x2 + dx).min(IMAGE.width as f32), *y2],
                         visibility: 1.0,
+                        score: None,
                     }
                 })
                 .collect(),
@@ -138,6 +139,7 @@ pub fn test_clip() -> Clip {
         frames,
         tracks,
         counterfactuals: Vec::new(),
+        ground_truth: None,
     }
 }
 

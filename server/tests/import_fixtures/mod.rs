@@ -53,6 +53,7 @@ pub fn manifest(name: &str, clips: &[(Split, &Clip)]) -> DatasetManifest {
         },
         splits,
         generator: None,
+        tracking: None,
     }
 }
 
@@ -82,6 +83,7 @@ fn track(id: u32, bbox: [f32; 4], frames: std::ops::RangeInclusive<u32>) -> Trac
                 frame,
                 bbox,
                 visibility: 0.75,
+                score: None,
             })
             .collect(),
     }
@@ -132,6 +134,7 @@ pub fn crossing_clip(name: &str) -> Clip {
             counterfactual(2, 5, true),
             counterfactual(3, 5, true),
         ],
+        ground_truth: None,
     };
     // A bird's-eye view listing every track in every frame (the validator wants all or none).
     for f in &mut clip.frames {
@@ -164,6 +167,7 @@ pub fn cruise_clip(name: &str) -> Clip {
         frames: (0..7).map(|i| frame(i, Behaviour::Go, 6.0)).collect(),
         tracks: vec![track(5, [0.0, 0.0, 10.0, 10.0], 0..=3)],
         counterfactuals: Vec::new(),
+        ground_truth: None,
     }
 }
 
