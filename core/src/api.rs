@@ -155,6 +155,11 @@ pub struct DatasetInfo {
     /// The generator that wrote it (`causeway-sim 0.1.0 …`), when the manifest says.
     pub generator: Option<String>,
     pub imported_at: String,
+    /// How its tracks were made, when a tracker made them (`causeway track`); `None` = the
+    /// data set's own (ground-truth) tracks.
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
+    pub tracking: Option<crate::dataset::Tracking>,
 }
 
 /// `GET /api/models`: a model whose results the store holds or the server runs.
@@ -353,6 +358,15 @@ pub struct GroundTruth {
     pub cause: Cause,
     /// Simulated clips: what the ego would have done without each track (or group).
     pub counterfactuals: Vec<Counterfactual>,
+    /// The labels' own tracks, when a tracker made the clip's `tracks`: then `risk_objects`
+    /// and `counterfactuals` name these, not the shown tracks (their ids are another space).
+    #[serde(default)]
+    pub tracks: Option<Vec<TrackInfo>>,
+    /// The shown tracks that stand for the risk objects at the judged frame: `risk_objects`
+    /// itself when the shown tracks are the labelled ones, else the tracker's track that best
+    /// covers each risk box there (IoU ≥ 0.5; none when no track covers it).
+    #[serde(default)]
+    pub risk_tracks: Vec<TrackId>,
 }
 
 /// One window's intervention result, as the model produced it.
@@ -411,6 +425,10 @@ pub struct ClipDetail {
     pub tracks: Vec<TrackInfo>,
     pub labelled_window: Option<FrameRange>,
     pub ground_truth: GroundTruth,
+    /// How the shown tracks were made, when a tracker made them; `None` = ground truth.
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
+    pub tracking: Option<crate::dataset::Tracking>,
     pub label: Option<ReviewLabel>,
     /// The selected model × operator (`?model=&operator=`, default: the first served model,
     /// conv-mask); `None` when it has no results for this clip and none could be computed.

@@ -6,9 +6,10 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::dataset::{Scenario, Split};
+use crate::dataset::{Scenario, Split, Tracking};
 use crate::inference::Operator;
 use crate::metrics::Metrics;
+use crate::tracking_metrics::{TrackingOptions, TrackingSummary};
 
 /// One method's row of metrics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -45,4 +46,21 @@ pub struct Table {
     /// Clips per scenario.
     pub clips: BTreeMap<Scenario, usize>,
     pub methods: Vec<MethodRow>,
+    /// A tracker's data set: how its tracks were made and how well they follow the labels'
+    /// own tracks. `None` when the tracks are the ground truth.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracking: Option<TrackingSection>,
+}
+
+/// The tracker's tracks against the ground truth's (`causeway track`'s output).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrackingSection {
+    /// How the tracks were made (the manifest's `tracking`).
+    pub provenance: Tracking,
+    /// What counted (which ground-truth boxes are ignored, as distractors).
+    pub options: TrackingOptions,
+    /// HOTA, MOTA, IDF1 and their parts per scenario, over the split's clips.
+    pub scenarios: BTreeMap<Scenario, TrackingSummary>,
+    /// The same over every clip of the split.
+    pub all: TrackingSummary,
 }

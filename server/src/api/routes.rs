@@ -72,6 +72,7 @@ pub async fn datasets(
                     let version = g.get("version").and_then(|v| v.as_str()).unwrap_or("");
                     Some(format!("{name} {version}").trim().to_owned())
                 }),
+            tracking: row.manifest.tracking.clone(),
             name: row.name,
             imported_at: row.imported_at,
         });

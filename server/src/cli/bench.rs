@@ -6,6 +6,10 @@
 //!
 //! Clips come straight from a data set directory (no database needed), frames decoded once
 //! before timing: the figures are inference only.
+//!
+//! `--perception` measures the perception front end instead: the detector (letterbox, ONNX
+//! Runtime, decode, NMS, class mapping) plus the tracker over every frame of the chosen clips,
+//! frames decoded from JPEG before timing (and the decode measured on its own), in frames/s.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -33,9 +37,18 @@ pub struct Args {
     /// Let idle ONNX Runtime threads busy-wait (off by default; see `SessionOptions::spin`).
     #[arg(long)]
     pub spin: bool,
+    /// Measure the detector and the tracker instead of the driving model.
+    #[arg(long)]
+    pub perception: bool,
+    /// The detector for `--perception` (default: models/causeway-detector-v1.onnx).
+    #[arg(long)]
+    pub detector: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.perception {
+        return perception(&args);
+    }
     let model_path = args.model.clone().unwrap_or_else(paths::default_model);
     let root = args
         .dataset
@@ -266,6 +279,117 @@ fn graph_costs(engine: &mut Engine) -> anyhow::Result<(f64, f64)> {
         b * t
     );
     Ok((encoder_ms, decoder_ms))
+}
+
+/// `--perception`: detector + tracker frames/s on real frames (see the module doc).
+fn perception(args: &Args) -> anyhow::Result<()> {
+    use crate::engine::detector::{Detector, DetectorConfig};
+    use crate::track::{ByteTracker, TrackerConfig};
+
+    let root = args
+        .dataset
+        .clone()
+        .unwrap_or_else(paths::default_dataset_dir);
+    let detector_path = args.detector.clone().unwrap_or_else(paths::default_detector);
+    let runtime = Runtime::load_default()?;
+    let config = DetectorConfig {
+        intra_threads: args.threads.max(1),
+        ..DetectorConfig::default()
+    };
+    let mut detector = Detector::load(&runtime, &detector_path, config)?;
+    let manifest =
+        io::read_manifest(&root).with_context(|| format!("data set {}", root.display()))?;
+    let ids: Vec<_> = manifest
+        .splits
+        .test
+        .iter()
+        .chain(&manifest.splits.val)
+        .chain(&manifest.splits.train)
+        .take(args.clips.max(1))
+        .cloned()
+        .collect();
+    let mut paths_by_clip = Vec::new();
+    for id in &ids {
+        let clip = io::read_clip(&root, id)?;
+        let dir = io::clip_dir(&root, id);
+        paths_by_clip.push(clip.frames.iter().map(|f| dir.join(&f.image)).collect::<Vec<_>>());
+    }
+    let frame_count: usize = paths_by_clip.iter().map(Vec::len).sum();
+    if frame_count == 0 {
+        bail!("the chosen clips have no frames");
+    }
+    let started = Instant::now();
+    let mut clips = Vec::with_capacity(paths_by_clip.len());
+    for paths in &paths_by_clip {
+        let mut images = Vec::with_capacity(paths.len());
+        for path in paths {
+            images.push(
+                image::open(path)
+                    .with_context(|| format!("{}: cannot decode", path.display()))?
+                    .into_rgb8(),
+            );
+        }
+        clips.push(images);
+    }
+    let decode_s = started.elapsed().as_secs_f64();
+    let info = detector.info().clone();
+    println!(
+        "bench --perception: {} ({}), {} clips, {} frames of {}x{}, letterboxed to {}x{}, {} intra-op threads",
+        info.path.display(),
+        info.sha256.get(..12).unwrap_or(&info.sha256),
+        clips.len(),
+        frame_count,
+        manifest.image.width,
+        manifest.image.height,
+        info.input.width,
+        info.input.height,
+        args.threads.max(1)
+    );
+    // Warm-up: the first runs allocate and pick kernels.
+    if let Some(first) = clips.first().and_then(|c| c.first()) {
+        for _ in 0..3 {
+            detector.detect(first)?;
+        }
+    }
+    let tracker_config = TrackerConfig::default();
+    let cpu_started = process_cpu();
+    let started = Instant::now();
+    let mut detect_s = 0.0;
+    let mut detections = 0usize;
+    let mut tracks = 0usize;
+    for images in &clips {
+        let mut tracker =
+            ByteTracker::new(tracker_config.clone(), manifest.fps).with_image(manifest.image);
+        for (index, image) in images.iter().enumerate() {
+            let t = Instant::now();
+            let found = detector.detect(image)?;
+            detect_s += t.elapsed().as_secs_f64();
+            detections += found.len();
+            tracker.update(index as u32, &found);
+        }
+        tracks += tracker.finish().len();
+    }
+    let total_s = started.elapsed().as_secs_f64();
+    let cpu = match (cpu_started, process_cpu()) {
+        (Some(a), Some(b)) => format!(
+            ", {:.1} ms CPU per frame",
+            b.saturating_sub(a).as_secs_f64() * 1000.0 / frame_count as f64
+        ),
+        _ => String::new(),
+    };
+    let per_s = |s: f64| frame_count as f64 / s.max(1e-9);
+    println!(
+        "  detector + tracker: {:.1} frames/s wall ({:.2} ms per frame{cpu}); detector alone {:.1} frames/s, tracker alone {:.0} frames/s",
+        per_s(total_s),
+        total_s * 1000.0 / frame_count as f64,
+        per_s(detect_s),
+        per_s((total_s - detect_s).max(1e-9)),
+    );
+    println!(
+        "  JPEG decode (not in the figures above): {:.1} frames/s; {detections} detections, {tracks} tracks",
+        per_s(decode_s)
+    );
+    Ok(())
 }
 
 /// CPU time of this process, all threads (user + system), from `/proc/self/stat`: the wall

@@ -126,7 +126,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .unwrap_or_else(|| paths::causeway_home().join("results.md"));
     super::evaluate::run(super::evaluate::Args {
         db: db.clone(),
-        dataset: None,
+        datasets: Vec::new(),
         model: None,
         operators: Vec::new(),
         split: Split::Test,

@@ -15,9 +15,11 @@ pub struct Args {
     /// The database file [default: $CAUSEWAY_HOME/causeway.db, CAUSEWAY_HOME defaulting to .causeway].
     #[arg(long)]
     pub db: Option<PathBuf>,
-    /// The imported data set to evaluate on [default: the only one imported].
-    #[arg(long)]
-    pub dataset: Option<String>,
+    /// The imported data set to evaluate on [default: the only one imported]. Repeat it for the
+    /// same clips tracked from other sources (`causeway track`): each table, then one table
+    /// of them side by side (JSON: an array of tables).
+    #[arg(long = "dataset")]
+    pub datasets: Vec<String>,
     /// Only this model: an .onnx file, a registered model name or a sha256 prefix [default: every model with stored results].
     #[arg(long)]
     pub model: Option<String>,
@@ -54,30 +56,60 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "no database at {}: import a data set first (`causeway import DIR`)",
         db_path.display()
     );
-    let options = Options {
-        dataset: args.dataset.clone(),
-        model: args.model.clone(),
-        operators: args.operators.clone(),
-        split: args.split,
-        threshold: args.threshold,
-        window_len: args.window,
-    };
-    let table = db::block_on(async {
-        let db = Db::open(&db_path).await?;
-        let table = evaluation::evaluate(&db, &options).await;
-        db.close().await;
-        table
-    })??;
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&table)?);
+    let datasets: Vec<Option<String>> = if args.datasets.is_empty() {
+        vec![None]
     } else {
-        print!("{}", render::text(&table));
+        args.datasets.iter().cloned().map(Some).collect()
+    };
+    let tables = db::block_on(async {
+        let db = Db::open(&db_path).await?;
+        let mut tables = Vec::new();
+        for dataset in &datasets {
+            let options = Options {
+                dataset: dataset.clone(),
+                model: args.model.clone(),
+                operators: args.operators.clone(),
+                split: args.split,
+                threshold: args.threshold,
+                window_len: args.window,
+            };
+            match evaluation::evaluate(&db, &options).await {
+                Ok(table) => tables.push(table),
+                Err(e) => {
+                    db.close().await;
+                    return Err(e);
+                }
+            }
+        }
+        db.close().await;
+        Ok(tables)
+    })??;
+    let several = tables.len() > 1;
+    if args.json {
+        match tables.as_slice() {
+            [table] => println!("{}", serde_json::to_string_pretty(table)?),
+            _ => println!("{}", serde_json::to_string_pretty(&tables)?),
+        }
+    } else {
+        for table in &tables {
+            print!("{}", render::text(table));
+            if several {
+                println!();
+            }
+        }
+        if several {
+            print!("{}", render::comparison_text(&tables));
+        }
     }
     if let Some(path) = &args.markdown {
-        std::fs::write(path, render::markdown(&table))
+        let mut text: Vec<String> = tables.iter().map(render::markdown).collect();
+        if several {
+            text.push(render::comparison_markdown(&tables));
+        }
+        std::fs::write(path, text.join("\n"))
             .with_context(|| format!("cannot write the markdown table to {}", path.display()))?;
     }
-    for method in &table.methods {
+    for method in tables.iter().flat_map(|t| &t.methods) {
         let short: Vec<String> = method
             .scenarios
             .iter()

@@ -42,7 +42,8 @@ pub enum Command {
     Evaluate(evaluate::Args),
     /// Run the intervention engine over imported clips and store every forward pass.
     Infer(infer::Args),
-    /// Measure the engine: reuse vs window by window, operators, batched vs sequential removals.
+    /// Measure the engine: reuse vs window by window, operators, batched vs sequential removals;
+    /// or, with --perception, the detector and tracker in frames/s.
     Bench(bench::Args),
     /// Serve the browser explorer and its JSON API.
     Serve(serve::Args),

@@ -217,7 +217,11 @@ fn write_tracked(
             let info = d.info();
             (
                 DetectionSource::Detector,
-                Some(info.name.clone()),
+                Some(
+                    info.path
+                        .file_stem()
+                        .map_or_else(|| "detector".into(), |s| s.to_string_lossy().into_owned()),
+                ),
                 Some(info.sha256.clone()),
                 Some(serde_json::to_value(d.config())?),
             )

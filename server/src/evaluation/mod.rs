@@ -18,7 +18,8 @@ use std::path::Path;
 use anyhow::Context as _;
 use causeway_core::api::{LabelCause, LabelState};
 use causeway_core::metrics::{self, FlagRule};
-pub use causeway_core::table::{MethodKind, MethodRow, Table};
+pub use causeway_core::table::{MethodKind, MethodRow, Table, TrackingSection};
+use causeway_core::tracking_metrics::{TrackingOptions, TrackingTally};
 use causeway_core::{Cause, Clip, ClipId, Operator, Scenario, Split, WindowRef, WindowResult};
 use sha2::{Digest, Sha256};
 
@@ -98,6 +99,15 @@ impl Default for Options {
     }
 }
 
+/// What the tracking metrics count: per category; ground-truth boxes under 12 px high are
+/// distractors (neither a miss nor, when matched, a false positive), the size below which the
+/// shipped detector is not asked to see (docs/detector-contract.md).
+pub const TRACKING_OPTIONS: TrackingOptions = TrackingOptions {
+    class_agnostic: false,
+    min_gt_height: Some(12.0),
+    min_gt_visibility: None,
+};
+
 /// The paper's window length.
 pub const DEFAULT_WINDOW_LEN: u32 = 3;
 
@@ -123,11 +133,20 @@ pub async fn evaluate_with(
         db::enum_text(&options.split)?
     );
     let mut clips = Vec::with_capacity(summaries.len());
+    let mut tracking: BTreeMap<Scenario, TrackingTally> = BTreeMap::new();
     for summary in &summaries {
         let loaded = db::clips::load_clip(pool, summary.key)
             .await?
             .with_context(|| format!("clip {} vanished while evaluating", summary.id))?;
         let mut clip = loaded.clip;
+        // Tracking is judged against the data set's own tracks, before any reviewer label.
+        if let Some(truth) = &clip.ground_truth {
+            tracking.entry(clip.scenario).or_default().add_clip(
+                &truth.tracks,
+                &clip.tracks,
+                &TRACKING_OPTIONS,
+            );
+        }
         if let Some(label) = overrides.get(&clip.id) {
             clip.risk_objects = label.risk_objects.clone();
             // A reviewer labels the tracks the explorer shows, so on a tracked clip the label
@@ -277,6 +296,18 @@ pub async fn evaluate_with(
             .collect(),
         clips: per_scenario,
         methods,
+        tracking: dataset.manifest.tracking.clone().map(|provenance| {
+            let mut all = TrackingTally::default();
+            for tally in tracking.values() {
+                all.merge(tally);
+            }
+            TrackingSection {
+                provenance,
+                options: TRACKING_OPTIONS,
+                scenarios: tracking.iter().map(|(s, t)| (*s, t.summary())).collect(),
+                all: all.summary(),
+            }
+        }),
     })
 }
 

@@ -82,27 +82,163 @@ fn caption(table: &Table) -> String {
     )
 }
 
-/// An aligned plain-text table (text columns left-aligned, numbers right-aligned).
+/// An aligned plain-text table (text columns left-aligned, numbers right-aligned), then the
+/// tracking metrics when a tracker made the data set's tracks.
 pub fn text(table: &Table) -> String {
-    let lines = cells(table);
+    let mut out = format!("{}\n", caption(table));
+    out.push_str(&aligned(&cells(table), 2));
+    if table.methods.is_empty() {
+        out.push_str(
+            "(no methods: no inference results are stored and no baselines are built in)\n",
+        );
+    }
+    if let Some(lines) = tracking_cells(table) {
+        out.push_str(&format!("\n{}\n", tracking_caption(table)));
+        out.push_str(&aligned(&lines, 1));
+    }
+    out
+}
+
+fn tracking_caption(table: &Table) -> String {
+    let Some(t) = &table.tracking else {
+        return String::new();
+    };
+    let source = match t.provenance.detections {
+        causeway_core::DetectionSource::Detections => "the data set's detections".to_owned(),
+        causeway_core::DetectionSource::Detector => format!(
+            "detector {}",
+            t.provenance.detector.as_deref().unwrap_or("(unnamed)")
+        ),
+    };
+    format!(
+        "tracking: {} over {source}, against the ground truth of {:?} (ground-truth boxes under {} px high ignored); metrics in %",
+        t.provenance.tracker,
+        t.provenance.source_dataset,
+        t.options.min_gt_height.unwrap_or(0.0)
+    )
+}
+
+/// The tracking metrics' lines, header first: one per scenario, then `all`.
+pub fn tracking_cells(table: &Table) -> Option<Vec<Vec<String>>> {
+    let t = table.tracking.as_ref()?;
+    let header = [
+        "scenario", "HOTA", "DetA", "AssA", "LocA", "MOTA", "IDF1", "IDSW", "FP", "FN", "GT boxes",
+    ];
+    let mut lines = vec![header.iter().map(|s| (*s).to_owned()).collect::<Vec<_>>()];
+    let rows = t
+        .scenarios
+        .iter()
+        .map(|(s, m)| (s.as_str(), m))
+        .chain([("all", &t.all)]);
+    for (name, m) in rows {
+        lines.push(vec![
+            name.to_owned(),
+            percent(m.hota),
+            percent(m.deta),
+            percent(m.assa),
+            percent(m.loca),
+            percent(m.mota),
+            percent(m.idf1),
+            m.id_switches.to_string(),
+            m.fp.to_string(),
+            m.fn_.to_string(),
+            m.gt_dets.to_string(),
+        ]);
+    }
+    Some(lines)
+}
+
+/// Tables of the same clips with tracks from different sources (ground truth, a tracker on
+/// noisy detections, a tracker on a detector), side by side: one line per data set, the first
+/// intervention method's Acc@0.5 / Acc@0.75 / mAcc in each of the paper's four scenarios, and
+/// the tracking metrics over all clips.
+pub fn comparison_cells(tables: &[Table]) -> Vec<Vec<String>> {
+    use causeway_core::Scenario;
+    let mut header = vec!["tracks".to_owned(), "method".to_owned()];
+    for s in Scenario::BENCHMARK {
+        for m in ["Acc@0.5", "Acc@0.75", "mAcc"] {
+            header.push(format!("{} {m}", short_scenario(s)));
+        }
+    }
+    header.extend(["HOTA", "MOTA", "IDF1"].map(str::to_owned));
+    let mut lines = vec![header];
+    for table in tables {
+        let source = match &table.tracking {
+            None => "ground truth".to_owned(),
+            Some(t) => match t.provenance.detections {
+                causeway_core::DetectionSource::Detections => "tracker on detections".to_owned(),
+                causeway_core::DetectionSource::Detector => format!(
+                    "tracker on {}",
+                    t.provenance.detector.as_deref().unwrap_or("a detector")
+                ),
+            },
+        };
+        let method = table
+            .methods
+            .iter()
+            .find(|m| m.kind == super::MethodKind::Intervention);
+        let mut line = vec![
+            source,
+            method.map_or_else(|| "—".to_owned(), |m| m.method.clone()),
+        ];
+        for s in Scenario::BENCHMARK {
+            let m = method.and_then(|m| m.scenarios.get(&s));
+            line.push(percent(m.and_then(|m| m.acc_50)));
+            line.push(percent(m.and_then(|m| m.acc_75)));
+            line.push(percent(m.and_then(|m| m.macc)));
+        }
+        let all = table.tracking.as_ref().map(|t| &t.all);
+        line.push(percent(all.and_then(|a| a.hota)));
+        line.push(percent(all.and_then(|a| a.mota)));
+        line.push(percent(all.and_then(|a| a.idf1)));
+        lines.push(line);
+    }
+    lines
+}
+
+/// [`comparison_cells`] as aligned text with its caption.
+pub fn comparison_text(tables: &[Table]) -> String {
+    let split = tables
+        .first()
+        .and_then(|t| crate::db::enum_text(&t.split).ok())
+        .unwrap_or_default();
+    format!(
+        "the same clips, tracks from each source side by side ({split} split; CV crossing vehicle, CP crossing pedestrian, PV parked vehicle, C congestion; metrics in %)\n{}",
+        aligned(&comparison_cells(tables), 2)
+    )
+}
+
+fn short_scenario(s: causeway_core::Scenario) -> &'static str {
+    use causeway_core::Scenario;
+    match s {
+        Scenario::CrossingVehicle => "CV",
+        Scenario::CrossingPedestrian => "CP",
+        Scenario::ParkedVehicle => "PV",
+        Scenario::Congestion => "C",
+        other => other.as_str(),
+    }
+}
+
+/// Lines of cells as aligned text: the first `text_columns` left-aligned, the rest right.
+fn aligned(lines: &[Vec<String>], text_columns: usize) -> String {
     let columns = lines.first().map_or(0, Vec::len);
     let widths: Vec<usize> = (0..columns)
         .map(|c| {
             lines
                 .iter()
-                .map(|l| l[c].chars().count())
+                .map(|l| l.get(c).map_or(0, |cell| cell.chars().count()))
                 .max()
                 .unwrap_or(0)
         })
         .collect();
-    let mut out = format!("{}\n", caption(table));
+    let mut out = String::new();
     for (i, cells) in lines.iter().enumerate() {
         let row: Vec<String> = cells
             .iter()
             .enumerate()
             .map(|(c, cell)| {
-                let pad = widths[c] - cell.chars().count();
-                if c < 2 {
+                let pad = widths.get(c).copied().unwrap_or(0).saturating_sub(cell.chars().count());
+                if c < text_columns {
                     format!("{cell}{}", " ".repeat(pad))
                 } else {
                     format!("{}{cell}", " ".repeat(pad))
@@ -122,24 +258,34 @@ pub fn text(table: &Table) -> String {
             out.push('\n');
         }
     }
-    if table.methods.is_empty() {
-        out.push_str(
-            "(no methods: no inference results are stored and no baselines are built in)\n",
-        );
+    out
+}
+
+/// A GitHub-flavoured markdown table with a caption line (and the tracking metrics when a
+/// tracker made the data set's tracks).
+pub fn markdown(table: &Table) -> String {
+    let mut out = format!("{}\n\n", caption(table));
+    out.push_str(&markdown_lines(&cells(table), 2));
+    if let Some(lines) = tracking_cells(table) {
+        out.push_str(&format!("\n{}\n\n", tracking_caption(table)));
+        out.push_str(&markdown_lines(&lines, 1));
     }
     out
 }
 
-/// A GitHub-flavoured markdown table with a caption line.
-pub fn markdown(table: &Table) -> String {
-    let lines = cells(table);
-    let mut out = format!("{}\n\n", caption(table));
+/// [`comparison_cells`] as markdown.
+pub fn comparison_markdown(tables: &[Table]) -> String {
+    markdown_lines(&comparison_cells(tables), 2)
+}
+
+fn markdown_lines(lines: &[Vec<String>], text_columns: usize) -> String {
+    let mut out = String::new();
     for (i, cells) in lines.iter().enumerate() {
         let escaped: Vec<String> = cells.iter().map(|c| c.replace('|', "\\|")).collect();
         out.push_str(&format!("| {} |\n", escaped.join(" | ")));
         if i == 0 {
             let rule: Vec<&str> = (0..cells.len())
-                .map(|c| if c < 2 { ":---" } else { "---:" })
+                .map(|c| if c < text_columns { ":---" } else { "---:" })
                 .collect();
             out.push_str(&format!("| {} |\n", rule.join(" | ")));
         }

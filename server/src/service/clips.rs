@@ -687,26 +687,42 @@ impl Service {
                     ego_speed_mps: f.ego.speed_mps,
                 })
                 .collect(),
-            tracks: clip
-                .tracks
-                .iter()
-                .map(|t| TrackInfo {
-                    id: t.id,
-                    category: t.category,
-                    boxes: t.boxes.clone(),
-                })
-                .collect(),
+            tracks: clip.tracks.iter().map(track_info).collect(),
             labelled_window: clip.labelled_window,
             ground_truth: GroundTruth {
                 risk_objects: clip.risk_objects.clone(),
                 cause: clip.cause,
                 counterfactuals: clip.counterfactuals.clone(),
+                tracks: clip.ground_truth.as_ref().map(|gt| {
+                    gt.tracks.iter().map(track_info).collect()
+                }),
+                risk_tracks: {
+                    let frame = judged_frame(clip);
+                    let risk = clip.risk_objects.iter().copied().collect();
+                    causeway_core::metrics::risk_tracks_at(
+                        clip,
+                        &risk,
+                        &clip.risk_boxes_at(frame),
+                        frame,
+                    )
+                    .into_iter()
+                    .collect()
+                },
             },
+            tracking: dataset.tracking.clone(),
             label,
             results,
             available,
             window_len,
         })
+    }
+}
+
+fn track_info(t: &Track) -> TrackInfo {
+    TrackInfo {
+        id: t.id,
+        category: t.category,
+        boxes: t.boxes.clone(),
     }
 }
 

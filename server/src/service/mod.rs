@@ -77,6 +77,8 @@ pub struct DatasetClips {
     pub id: DatasetId,
     pub name: String,
     pub content_hash: String,
+    /// How its tracks were made, when a tracker made them (the manifest's `tracking`).
+    pub tracking: Option<causeway_core::Tracking>,
     pub clips: Vec<LoadedClip>,
     pub by_key: HashMap<ClipKey, usize>,
 }
@@ -252,6 +254,7 @@ impl Service {
             id,
             name: row.name,
             content_hash: row.content_hash,
+            tracking: row.manifest.tracking,
             clips,
             by_key,
         });
