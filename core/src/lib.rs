@@ -17,8 +17,12 @@ pub mod inference;
 pub mod io;
 pub mod metrics;
 pub mod table;
+pub mod tracking_metrics;
 pub mod validate;
 
 pub use dataset::*;
 pub use ids::{ClipId, IdError, TrackId};
 pub use inference::{Operator, RemovalSet, TrackScore, WindowRef, WindowResult};
+pub use tracking_metrics::{
+    TrackingOptions, TrackingSummary, TrackingTally, evaluate_clip, evaluate_clip_with,
+};
