@@ -10,13 +10,16 @@
 //!   operator to them;
 //! * [`Engine`] runs windows, what-if queries and whole-clip timelines ([`timeline`] reuses
 //!   per-frame encoder results across overlapping windows);
-//! * [`worker`] puts an engine on its own thread behind a bounded queue for async callers.
+//! * [`worker`] puts an engine on its own thread behind a bounded queue for async callers;
+//! * [`detector`] runs an object detector (Ultralytics or end-to-end ONNX export) on frames, for
+//!   the tracker: `docs/detector-contract.md`.
 //!
 //! The engine knows nothing of the database: it takes clips and returns `core` result types;
 //! the `infer` command stores them.
 
 pub mod card;
 pub mod contract;
+pub mod detector;
 #[allow(clippy::module_inception)]
 mod engine;
 pub mod error;
@@ -29,6 +32,7 @@ mod timeline;
 pub mod worker;
 
 pub use card::ModelCard;
+pub use detector::{Detector, DetectorConfig, DetectorError, DetectorInfo};
 pub use engine::{
     Batching, ENGINE_VERSION, Engine, EngineOptions, EngineStats, WindowPasses, attended, p_go_of,
     plan_removals,
