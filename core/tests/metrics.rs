@@ -533,8 +533,20 @@ fn on_tracked_boxes_a_prediction_is_scored_by_iou_with_the_ground_truth_box_neve
     // is the distractor's (IoU 1/3): wrong at every θ. Window 4 predicts tracker 7 (IoU 0.667):
     // right for θ ∈ {0.50, 0.55, 0.60, 0.65}, wrong from 0.70 on.
     let results = vec![
-        result("crossing", 3, Some(0.2), &[(1, 0.9), (7, 0.3), (9, 0.1)], Some(1)),
-        result("crossing", 4, Some(0.2), &[(1, 0.3), (7, 0.9), (9, 0.1)], Some(7)),
+        result(
+            "crossing",
+            3,
+            Some(0.2),
+            &[(1, 0.9), (7, 0.3), (9, 0.1)],
+            Some(1),
+        ),
+        result(
+            "crossing",
+            4,
+            Some(0.2),
+            &[(1, 0.3), (7, 0.9), (9, 0.1)],
+            Some(7),
+        ),
     ];
     let by_scenario = metrics::evaluate(std::slice::from_ref(&clip), &results, 3, MODEL);
     let m = by_scenario

@@ -95,7 +95,10 @@ fn tracking_the_detections_makes_a_valid_data_set_whose_labels_keep_their_own_tr
     for id in before.splits.all() {
         let original = io::read_clip(input, id).expect("input clip");
         let tracked = io::read_clip(&out, id).expect("output clip");
-        let truth = tracked.ground_truth.as_ref().expect("the ground truth kept apart");
+        let truth = tracked
+            .ground_truth
+            .as_ref()
+            .expect("the ground truth kept apart");
         assert_eq!(truth.tracks, original.tracks, "clip {id}");
         assert_eq!(tracked.risk_objects, original.risk_objects);
         assert_eq!(tracked.counterfactuals, original.counterfactuals);
@@ -103,7 +106,9 @@ fn tracking_the_detections_makes_a_valid_data_set_whose_labels_keep_their_own_tr
         assert!(!tracked.tracks_are_labelled());
         for track in &tracked.tracks {
             for b in &track.boxes {
-                let score = b.score.expect("a tracker box carries its detection's score");
+                let score = b
+                    .score
+                    .expect("a tracker box carries its detection's score");
                 assert!((0.0..=1.0).contains(&score));
                 tracker_boxes += 1;
             }
@@ -187,7 +192,10 @@ fn a_detections_file_with_a_box_outside_the_image_is_refused_and_nothing_is_writ
 fn a_graph_that_is_not_a_detector_is_refused_by_name_and_nothing_is_written() {
     let work = tempfile::tempdir().expect("temporary directory");
     let out = work.path().join("tracked");
-    let driving_model = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/causeway-synth-v2.onnx");
+    let driving_model = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../models/causeway-synth-v2.onnx"
+    );
     let run = causeway(
         work.path(),
         &[
@@ -202,7 +210,10 @@ fn a_graph_that_is_not_a_detector_is_refused_by_name_and_nothing_is_written() {
     assert!(!run.status.success());
     let err = stderr(&run);
     assert!(err.contains("causeway-synth-v2.onnx"), "{err}");
-    assert!(err.contains("expected"), "the message names what was expected: {err}");
+    assert!(
+        err.contains("expected"),
+        "the message names what was expected: {err}"
+    );
     assert_nothing_written(&out);
 }
 

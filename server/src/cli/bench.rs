@@ -290,7 +290,10 @@ fn perception(args: &Args) -> anyhow::Result<()> {
         .dataset
         .clone()
         .unwrap_or_else(paths::default_dataset_dir);
-    let detector_path = args.detector.clone().unwrap_or_else(paths::default_detector);
+    let detector_path = args
+        .detector
+        .clone()
+        .unwrap_or_else(paths::default_detector);
     let runtime = Runtime::load_default()?;
     let config = DetectorConfig {
         intra_threads: args.threads.max(1),
@@ -312,7 +315,12 @@ fn perception(args: &Args) -> anyhow::Result<()> {
     for id in &ids {
         let clip = io::read_clip(&root, id)?;
         let dir = io::clip_dir(&root, id);
-        paths_by_clip.push(clip.frames.iter().map(|f| dir.join(&f.image)).collect::<Vec<_>>());
+        paths_by_clip.push(
+            clip.frames
+                .iter()
+                .map(|f| dir.join(&f.image))
+                .collect::<Vec<_>>(),
+        );
     }
     let frame_count: usize = paths_by_clip.iter().map(Vec::len).sum();
     if frame_count == 0 {

@@ -60,9 +60,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let source = if args.from_detections {
         Source::Detections
     } else {
-        let path = args.detector.clone().unwrap_or_else(paths::default_detector);
-        let config: DetectorConfig =
-            read_toml(args.detector_config.as_deref(), "detector config")?;
+        let path = args
+            .detector
+            .clone()
+            .unwrap_or_else(paths::default_detector);
+        let config: DetectorConfig = read_toml(args.detector_config.as_deref(), "detector config")?;
         let runtime = Runtime::load_default()?;
         let detector = Detector::load(&runtime, &path, config)?;
         Source::Detector(Box::new(detector))
@@ -127,7 +129,12 @@ pub fn track_dataset(
 ) -> anyhow::Result<Summary> {
     let report = super::validate::validate(input, false);
     if !report.is_ok() {
-        let first: Vec<String> = report.problems.iter().take(5).map(|p| p.to_string()).collect();
+        let first: Vec<String> = report
+            .problems
+            .iter()
+            .take(5)
+            .map(|p| p.to_string())
+            .collect();
         bail!(
             "{} does not satisfy the dataset contract ({}); nothing was written:\n{}",
             input.display(),
@@ -136,15 +143,19 @@ pub fn track_dataset(
         );
     }
     check_out_dir(out)?;
-    let manifest = io::read_manifest(input)
-        .with_context(|| format!("data set {}", input.display()))?;
+    let manifest =
+        io::read_manifest(input).with_context(|| format!("data set {}", input.display()))?;
     let staging = staging_dir(out)?;
     let result = write_tracked(input, &staging, &manifest, &mut source, tracker, name);
     let finish = result.and_then(|mut summary| {
         let report = super::validate::validate(&staging, false);
         if !report.is_ok() {
-            let first: Vec<String> =
-                report.problems.iter().take(5).map(|p| p.to_string()).collect();
+            let first: Vec<String> = report
+                .problems
+                .iter()
+                .take(5)
+                .map(|p| p.to_string())
+                .collect();
             bail!(
                 "the tracked data set failed its own validation ({}), a bug: {}",
                 report.summary(),
@@ -152,12 +163,12 @@ pub fn track_dataset(
             );
         }
         if out.exists() {
-            std::fs::remove_dir(out)
-                .with_context(|| format!("{}: cannot replace the empty directory", out.display()))?;
+            std::fs::remove_dir(out).with_context(|| {
+                format!("{}: cannot replace the empty directory", out.display())
+            })?;
         }
-        std::fs::rename(&staging, out).with_context(|| {
-            format!("cannot move {} to {}", staging.display(), out.display())
-        })?;
+        std::fs::rename(&staging, out)
+            .with_context(|| format!("cannot move {} to {}", staging.display(), out.display()))?;
         summary.out = out.to_path_buf();
         Ok(summary)
     });
@@ -175,7 +186,10 @@ fn check_out_dir(out: &Path) -> anyhow::Result<()> {
             .next()
             .is_none();
         if !empty {
-            bail!("--out {} exists and is not empty; nothing was written", out.display());
+            bail!(
+                "--out {} exists and is not empty; nothing was written",
+                out.display()
+            );
         }
     }
     Ok(())
@@ -264,7 +278,11 @@ fn write_tracked(
         let tracked = track_detections(tracker, manifest.fps, Some(manifest.image), &dets);
         summary.clips += 1;
         summary.frames += clip.frames.len();
-        summary.detections += dets.frames.iter().map(|f| f.detections.len()).sum::<usize>();
+        summary.detections += dets
+            .frames
+            .iter()
+            .map(|f| f.detections.len())
+            .sum::<usize>();
         summary.tracks += tracked.len();
         let out_clip = Clip {
             // Tracking a tracked data set keeps the original ground truth.
@@ -280,8 +298,7 @@ fn write_tracked(
         for frame in &out_clip.frames {
             link_or_copy(&clip_dir.join(&frame.image), &out_dir.join(&frame.image))?;
         }
-        io::write_clip(staging, &out_clip)
-            .with_context(|| format!("cannot write clip {id}"))?;
+        io::write_clip(staging, &out_clip).with_context(|| format!("cannot write clip {id}"))?;
         io::write_detections(staging, id, &dets)
             .with_context(|| format!("cannot write the detections of clip {id}"))?;
         bar.inc(1);
@@ -291,7 +308,11 @@ fn write_tracked(
 }
 
 /// Runs the detector on every frame of a clip.
-fn detect_clip(detector: &mut Detector, clip: &Clip, clip_dir: &Path) -> anyhow::Result<Detections> {
+fn detect_clip(
+    detector: &mut Detector,
+    clip: &Clip,
+    clip_dir: &Path,
+) -> anyhow::Result<Detections> {
     let mut frames = Vec::with_capacity(clip.frames.len());
     for frame in &clip.frames {
         let path = clip_dir.join(&frame.image);

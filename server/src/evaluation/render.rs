@@ -237,7 +237,11 @@ fn aligned(lines: &[Vec<String>], text_columns: usize) -> String {
             .iter()
             .enumerate()
             .map(|(c, cell)| {
-                let pad = widths.get(c).copied().unwrap_or(0).saturating_sub(cell.chars().count());
+                let pad = widths
+                    .get(c)
+                    .copied()
+                    .unwrap_or(0)
+                    .saturating_sub(cell.chars().count());
                 if c < text_columns {
                     format!("{cell}{}", " ".repeat(pad))
                 } else {

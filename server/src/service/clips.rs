@@ -16,8 +16,8 @@ use causeway_core::api::{
 };
 use causeway_core::metrics::iou;
 use causeway_core::{
-    Cause, Clip, ClipId, Operator, RemovalSet, Scenario, Split, Track, TrackId, TrackScore, WindowRef,
-    WindowResult, decision,
+    Cause, Clip, ClipId, Operator, RemovalSet, Scenario, Split, Track, TrackId, TrackScore,
+    WindowRef, WindowResult, decision,
 };
 
 use super::{Error, ModelChoice, Result, Service, lock};
@@ -693,9 +693,10 @@ impl Service {
                 risk_objects: clip.risk_objects.clone(),
                 cause: clip.cause,
                 counterfactuals: clip.counterfactuals.clone(),
-                tracks: clip.ground_truth.as_ref().map(|gt| {
-                    gt.tracks.iter().map(track_info).collect()
-                }),
+                tracks: clip
+                    .ground_truth
+                    .as_ref()
+                    .map(|gt| gt.tracks.iter().map(track_info).collect()),
                 risk_tracks: {
                     let frame = judged_frame(clip);
                     let risk = clip.risk_objects.iter().copied().collect();
