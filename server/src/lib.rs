@@ -14,3 +14,4 @@ pub mod engine;
 pub mod evaluation;
 pub mod paths;
 pub mod service;
+pub mod track;
