@@ -20,7 +20,7 @@ fn simulated() -> &'static Path {
         let root = dir.path().join("sim");
         causeway_sim::generate(
             &root,
-            6,
+            10,
             9_101,
             &SimConfig::default(),
             GenerateOptions {
@@ -77,7 +77,7 @@ fn tracking_the_detections_makes_a_valid_data_set_whose_labels_keep_their_own_tr
         ],
     );
     assert!(run.status.success(), "{}", stderr(&run));
-    assert!(stdout(&run).contains("6 clips"), "{}", stdout(&run));
+    assert!(stdout(&run).contains("10 clips"), "{}", stdout(&run));
 
     let report = causeway::cli::validate::validate(&out, true);
     assert!(report.is_ok(), "{:?}", report.problems);
@@ -240,4 +240,107 @@ fn an_output_directory_that_is_not_empty_is_left_alone() {
         b"mine"
     );
     assert_eq!(std::fs::read_dir(&out).expect("read --out").count(), 1);
+}
+
+#[test]
+fn evaluate_scores_tracked_boxes_by_iou_and_reports_tracking_side_by_side() {
+    let input = simulated();
+    let work = tempfile::tempdir().expect("temporary directory");
+    let out = work.path().join("tracked");
+    let db = work.path().join("causeway.db");
+    let path = |p: &Path| p.to_str().expect("utf-8 path").to_owned();
+    let run = causeway(
+        work.path(),
+        &[
+            "track",
+            &path(input),
+            "--out",
+            &path(&out),
+            "--from-detections",
+        ],
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
+    for dir in [input, out.as_path()] {
+        let import = causeway(work.path(), &["import", &path(dir), "--db", &path(&db)]);
+        assert!(import.status.success(), "{}", stderr(&import));
+    }
+    let source = io::read_manifest(input).expect("manifest").name;
+    let tracked = format!("{source}+detections");
+    // No model results are stored: the baselines alone make the table.
+    let evaluate = causeway(
+        work.path(),
+        &[
+            "evaluate",
+            "--db",
+            &path(&db),
+            "--split",
+            "train",
+            "--dataset",
+            &source,
+            "--dataset",
+            &tracked,
+            "--json",
+        ],
+    );
+    assert!(evaluate.status.success(), "{}", stderr(&evaluate));
+    let tables: Vec<causeway_core::table::Table> =
+        serde_json::from_str(&stdout(&evaluate)).expect("an array of tables");
+    assert_eq!(tables.len(), 2);
+    assert_eq!(tables[0].dataset, source);
+    assert!(
+        tables[0].tracking.is_none(),
+        "ground-truth tracks have no tracking section"
+    );
+    let section = tables[1]
+        .tracking
+        .as_ref()
+        .expect("the tracker's data set is judged");
+    let all = &section.all;
+    assert!(all.gt_dets > 0 && all.pred_dets > 0, "{all:?}");
+    for value in [all.hota, all.mota, all.idf1] {
+        let v = value.expect("defined with boxes on both sides");
+        assert!(v.is_finite() && v <= 1.0, "{all:?}");
+    }
+    // On ground-truth tracks a box either is the risk object's or is far from it, so the
+    // thresholds agree; on a tracker's boxes they part: Acc@0.75 falls below Acc@0.5.
+    let largest = |t: &causeway_core::table::Table| {
+        t.methods
+            .iter()
+            .find(|m| m.method == "largest")
+            .expect("the largest-box baseline")
+            .scenarios
+            .values()
+            .filter_map(|m| Some((m.acc_50?, m.acc_75?)))
+            .collect::<Vec<_>>()
+    };
+    assert!(
+        largest(&tables[0]).iter().all(|(a, b)| a == b),
+        "{:?}",
+        largest(&tables[0])
+    );
+    assert!(
+        largest(&tables[1]).iter().any(|(a, b)| b < a),
+        "{:?}",
+        largest(&tables[1])
+    );
+    // The text form prints the sources side by side.
+    let text = causeway(
+        work.path(),
+        &[
+            "evaluate",
+            "--db",
+            &path(&db),
+            "--split",
+            "train",
+            "--dataset",
+            &source,
+            "--dataset",
+            &tracked,
+        ],
+    );
+    let text = stdout(&text);
+    assert!(
+        text.contains("tracker on detections") && text.contains("HOTA"),
+        "{text}"
+    );
 }

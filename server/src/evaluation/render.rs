@@ -154,7 +154,7 @@ pub fn tracking_cells(table: &Table) -> Option<Vec<Vec<String>>> {
 /// the tracking metrics over all clips.
 pub fn comparison_cells(tables: &[Table]) -> Vec<Vec<String>> {
     use causeway_core::Scenario;
-    let mut header = vec!["tracks".to_owned(), "method".to_owned()];
+    let mut header = vec!["data set".to_owned(), "tracks".to_owned(), "method".to_owned()];
     for s in Scenario::BENCHMARK {
         for m in ["Acc@0.5", "Acc@0.75", "mAcc"] {
             header.push(format!("{} {m}", short_scenario(s)));
@@ -178,6 +178,7 @@ pub fn comparison_cells(tables: &[Table]) -> Vec<Vec<String>> {
             .iter()
             .find(|m| m.kind == super::MethodKind::Intervention);
         let mut line = vec![
+            table.dataset.clone(),
             source,
             method.map_or_else(|| "—".to_owned(), |m| m.method.clone()),
         ];
@@ -204,7 +205,7 @@ pub fn comparison_text(tables: &[Table]) -> String {
         .unwrap_or_default();
     format!(
         "the same clips, tracks from each source side by side ({split} split; CV crossing vehicle, CP crossing pedestrian, PV parked vehicle, C congestion; metrics in %)\n{}",
-        aligned(&comparison_cells(tables), 2)
+        aligned(&comparison_cells(tables), 3)
     )
 }
 
@@ -279,7 +280,7 @@ pub fn markdown(table: &Table) -> String {
 
 /// [`comparison_cells`] as markdown.
 pub fn comparison_markdown(tables: &[Table]) -> String {
-    markdown_lines(&comparison_cells(tables), 2)
+    markdown_lines(&comparison_cells(tables), 3)
 }
 
 fn markdown_lines(lines: &[Vec<String>], text_columns: usize) -> String {
