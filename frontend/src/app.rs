@@ -203,6 +203,10 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
         "what-if: remove the hovered object (again: put it back)",
     ),
     ("R", "what-if: reset to no intervention"),
+    (
+        "G",
+        "ground-truth boxes over a tracker's tracks (data sets made by causeway track)",
+    ),
     ("J / K", "next / previous clip in the current filter"),
     ("?", "this overlay; Esc closes it"),
 ];

@@ -19,6 +19,7 @@ mod clips;
 mod format;
 mod login;
 mod overview;
+mod perception;
 mod present;
 mod route;
 

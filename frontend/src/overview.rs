@@ -79,6 +79,16 @@ pub fn Overview() -> impl IntoView {
                 Some(Err(e)) => view! { <p class="error">{e.message}</p> }.into_any(),
                 Some(Ok(m)) => view! { <Evaluation m=m /> }.into_any(),
             }}
+            // The same table on tracks from ground truth and from trackers, side by side
+            // (hidden unless the data set has tracked relatives).
+            {move || {
+                let (dataset, split) = selected.get()?;
+                let list = datasets.with(|d| match d {
+                    Some(Ok(list)) => Some(list.clone()),
+                    _ => None,
+                })?;
+                Some(view! { <crate::perception::Perception list=list dataset=dataset split=split /> })
+            }}
         </section>
     }
 }
@@ -97,9 +107,14 @@ fn DatasetPicker(
                 .map(|d| {
                     let name = d.name.clone();
                     let splits = d.splits.clone();
+                    let tracked = d.tracking.as_ref().map(|t| {
+                        let words = crate::perception::source_words(&d);
+                        (format!(" ({words})"), format!("tracked from {} by causeway track", t.source_dataset))
+                    });
                     view! {
                         <span class="dataset">
                             <strong>{d.name.clone()}</strong>
+                            {tracked.map(|(w, title)| view! { <span class="meta" title=title>{w}</span> })}
                             {format!(" · {} clips · split ", d.clips)}
                             {splits
                                 .into_iter()

@@ -5,7 +5,11 @@
 use std::time::Instant;
 
 use anyhow::{Context, Result, ensure};
-use causeway_core::api::{ClipDetail, ClipList, InterventionResponse, SessionInfo};
+use causeway_core::Scenario;
+use causeway_core::api::{
+    ClipDetail, ClipList, DatasetInfo, InterventionResponse, MetricsResponse, SessionInfo,
+};
+use causeway_core::table::MethodKind;
 use causeway_e2e::{Browser, REVIEWER, REVIEWER2, Server, VIEWER, eventually, serial};
 use fantoccini::Locator;
 use serde_json::json;
@@ -577,5 +581,397 @@ async fn a_viewer_sees_no_edit_controls_and_a_forced_edit_is_refused() -> Result
         body["error"]["code"] == "forbidden",
         "the refusal says why: {body}"
     );
+    b.close().await
+}
+
+/// The texts of every element matching `css`.
+async fn texts(b: &Browser, css: &str) -> Result<Vec<String>> {
+    let mut out = Vec::new();
+    for e in b.client.find_all(Locator::Css(css)).await? {
+        out.push(e.text().await?);
+    }
+    Ok(out)
+}
+
+/// `data-gt-track` of every ground-truth box drawn, sorted.
+async fn gt_boxes_drawn(b: &Browser) -> Result<Vec<u32>> {
+    let mut out = Vec::new();
+    for e in b
+        .client
+        .find_all(Locator::Css("[data-testid=gt-box]"))
+        .await?
+    {
+        out.push(
+            e.attr("data-gt-track")
+                .await?
+                .context("gt box without data-gt-track")?
+                .parse()?,
+        );
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// A key press sent to whatever has the focus (bubbling to `window`), as a keyboard does.
+async fn press_on_focus(b: &Browser, key: &str, code: &str) -> Result<()> {
+    b.client
+        .execute(
+            "(document.activeElement || document.body).dispatchEvent(new KeyboardEvent('keydown', {key: arguments[0], code: arguments[1], bubbles: true, cancelable: true}))",
+            vec![key.into(), code.into()],
+        )
+        .await?;
+    Ok(())
+}
+
+/// A tracked clip whose judged frame has shown boxes, ground-truth boxes, and a shown track
+/// standing for the risk object.
+async fn a_tracked_clip(b: &Browser, dataset: &str) -> Result<ClipDetail> {
+    let list: ClipList = b
+        .get_json(&format!(
+            "/api/clips?dataset={}&limit=100",
+            dataset.replace('+', "%2B")
+        ))
+        .await?;
+    for item in &list.items {
+        let d: ClipDetail = b.get_json(&format!("/api/clips/{}", item.id)).await?;
+        let f = judged_frame(&d);
+        let Some(gt) = d.ground_truth.tracks.as_ref() else {
+            continue;
+        };
+        let shown = d
+            .tracks
+            .iter()
+            .filter(|t| t.boxes.iter().any(|bx| bx.frame == f))
+            .count();
+        let gt_here = gt
+            .iter()
+            .filter(|t| t.boxes.iter().any(|bx| bx.frame == f))
+            .count();
+        if d.tracking.is_some()
+            && shown >= 2
+            && gt_here >= 2
+            && !d.ground_truth.risk_tracks.is_empty()
+        {
+            return Ok(d);
+        }
+    }
+    anyhow::bail!("no clip of the tracked data set has the judged frame this test needs")
+}
+
+#[tokio::test]
+async fn a_tracked_data_set_shows_tracker_ids_its_ground_truth_boxes_and_the_perception_table()
+-> Result<()> {
+    let _one = serial().await;
+    let server = Server::start_tracked()?;
+    let b = Browser::start().await?;
+    b.log_in(&server, REVIEWER).await?;
+    let datasets: Vec<DatasetInfo> = b.get_json("/api/datasets").await?;
+    let tracked = datasets
+        .iter()
+        .find(|d| d.tracking.is_some())
+        .context("the tracked template has no tracked data set")?;
+    let source = tracked
+        .tracking
+        .as_ref()
+        .map(|t| t.source_dataset.clone())
+        .unwrap_or_default();
+    ensure!(
+        datasets.iter().any(|d| d.name == source),
+        "the data set {source:?} the tracks were made from is imported too"
+    );
+
+    // The clip view: where the tracks came from, and the tracker's ids on every box.
+    let d = a_tracked_clip(&b, &tracked.name).await?;
+    let f = judged_frame(&d);
+    b.client
+        .goto(&format!("{}/clips/{}?frame={f}", server.url, d.id))
+        .await?;
+    let provenance = b.text_of("[data-testid=track-provenance]").await?;
+    ensure!(
+        provenance.contains("ByteTrack")
+            && provenance.contains("the data set's detections")
+            && provenance.contains("not ground truth"),
+        "the provenance line reads {provenance:?}"
+    );
+    b.wait_for("[data-testid=frame-box]").await?;
+    let shown: Vec<u32> = d
+        .tracks
+        .iter()
+        .filter(|t| t.boxes.iter().any(|bx| bx.frame == f))
+        .map(|t| t.id.0)
+        .collect();
+    for e in b
+        .client
+        .find_all(Locator::Css("[data-testid=frame-box]"))
+        .await?
+    {
+        let track: u32 = e.attr("data-track").await?.context("data-track")?.parse()?;
+        let label = e
+            .find(Locator::Css("[data-testid=box-label]"))
+            .await?
+            .text()
+            .await?;
+        ensure!(
+            shown.contains(&track) && label.starts_with(&format!("#{track}")),
+            "box {track} is labelled {label:?} (the tracker's ids here: {shown:?})"
+        );
+    }
+    let labels = texts(&b, "[data-testid=box-label]").await?;
+    ensure!(
+        labels.len() == shown.len(),
+        "{} box labels for {} shown tracks",
+        labels.len(),
+        shown.len()
+    );
+
+    // Unreviewed: the data set's risk objects are drawn at the ground truth's own boxes, no
+    // shown track is marked GT because of a number it happens to share, and the label panel
+    // starts from the shown tracks that stand for the risk objects.
+    let gt_tracks = d.ground_truth.tracks.clone().unwrap_or_default();
+    let here = |id: &u32| {
+        gt_tracks
+            .iter()
+            .any(|t| t.id.0 == *id && t.boxes.iter().any(|bx| bx.frame == f))
+    };
+    let mut risk_here: Vec<u32> = d
+        .ground_truth
+        .risk_objects
+        .iter()
+        .map(|t| t.0)
+        .filter(here)
+        .collect();
+    risk_here.sort();
+    let mut all_here: Vec<u32> = gt_tracks.iter().map(|t| t.id.0).filter(here).collect();
+    all_here.sort();
+    eventually!("only the risk objects' own ground-truth boxes are drawn", {
+        Ok(gt_boxes_drawn(&b).await? == risk_here)
+    })?;
+    ensure!(
+        b.client
+            .find_all(Locator::Css("[data-testid=frame-box][data-gt=true]"))
+            .await?
+            .is_empty(),
+        "no shown track is marked GT while the data set's label (in its own ids) is in effect"
+    );
+    for id in &risk_here {
+        let el = b
+            .wait_for(&format!("[data-testid=gt-box][data-gt-track='{id}']"))
+            .await?;
+        let drawn = el.attr("data-bbox").await?.unwrap_or_default();
+        let own = gt_tracks
+            .iter()
+            .find(|t| t.id.0 == *id)
+            .and_then(|t| t.boxes.iter().find(|bx| bx.frame == f))
+            .map(|bx| bx.bbox)
+            .context("risk box")?;
+        let want = format!("{} {} {} {}", own[0], own[1], own[2], own[3]);
+        ensure!(
+            drawn == want,
+            "gt {id} is drawn at {drawn:?}, its own box is {want:?}"
+        );
+    }
+    for t in &d.ground_truth.risk_tracks {
+        b.wait_for(&format!("[data-testid=risk-chip][data-track='{t}'].on"))
+            .await
+            .with_context(|| format!("the label starts from shown track #{t}"))?;
+    }
+    let current = b.text_of("[data-testid=label-current]").await?;
+    ensure!(
+        d.ground_truth
+            .risk_tracks
+            .iter()
+            .all(|t| current.contains(&format!("#{t}"))),
+        "the label panel names the shown tracks {:?}: {current:?}",
+        d.ground_truth.risk_tracks
+    );
+    let cover = b.text_of("[data-testid=gt-cover]").await?;
+    ensure!(
+        cover.starts_with("The labelled risk object")
+            && d.ground_truth
+                .risk_objects
+                .iter()
+                .all(|t| cover.contains(&format!("gt {t}"))),
+        "the panel says which shown track stands for the risk object: {cover:?}"
+    );
+    b.screenshot("13-tracked-clip").await?;
+    b.set_viewport(1920, 1080).await?;
+    b.screenshot("13b-tracked-clip-1920").await?;
+    b.set_viewport(800, 900).await?;
+    b.screenshot("13c-tracked-clip-800").await?;
+    b.set_viewport(1280, 720).await?;
+
+    // The toggle draws every ground-truth box of the frame; G takes it off again, even while
+    // the checkbox has the focus.
+    b.wait_for("[data-testid=gt-toggle]").await?.click().await?;
+    eventually!("every ground-truth box of the frame is drawn", {
+        Ok(gt_boxes_drawn(&b).await? == all_here)
+    })?;
+    let gt_texts = texts(&b, "[data-testid=gt-box] text").await?;
+    ensure!(
+        gt_texts
+            .iter()
+            .any(|t| t.starts_with("gt ") && !t.contains("GT")),
+        "the other ground-truth boxes are labelled \"gt N\": {gt_texts:?}"
+    );
+    eventually!("the URL carries gt=1", {
+        Ok(b.client
+            .current_url()
+            .await?
+            .query()
+            .unwrap_or_default()
+            .contains("gt=1"))
+    })?;
+    b.screenshot("14-tracked-clip-gt").await?;
+    b.set_viewport(1920, 1080).await?;
+    b.screenshot("14b-tracked-clip-gt-1920").await?;
+    b.set_viewport(800, 900).await?;
+    b.screenshot("14c-tracked-clip-gt-800").await?;
+    b.set_viewport(1280, 720).await?;
+    b.client
+        .execute(
+            "document.querySelector('[data-testid=gt-toggle]').focus()",
+            vec![],
+        )
+        .await?;
+    press_on_focus(&b, "g", "KeyG").await?;
+    eventually!("G with the checkbox focused takes the overlay off", {
+        Ok(gt_boxes_drawn(&b).await? == risk_here)
+    })?;
+    b.press("G", "KeyG", true).await?;
+    eventually!("G puts it back", {
+        Ok(gt_boxes_drawn(&b).await? == all_here)
+    })?;
+    b.press("?", "Slash", true).await?;
+    let help = b.text_of("[data-testid=help]").await?;
+    ensure!(
+        help.contains("ground-truth boxes"),
+        "the ? overlay lists G: {help:?}"
+    );
+    b.press("Escape", "Escape", false).await?;
+    ensure!(
+        b.get_json::<ClipDetail>(&format!("/api/clips/{}", d.id))
+            .await?
+            .label
+            .is_none(),
+        "looking at the ground truth saved no label"
+    );
+
+    // The overview: the same table on ground-truth tracks and on the tracker's, side by side,
+    // with the API's numbers.
+    b.client
+        .goto(&format!(
+            "{}/?dataset={}&split=test",
+            server.url,
+            source.replace('+', "%2B")
+        ))
+        .await?;
+    b.wait_for("[data-testid=perception-table]").await?;
+    let mut names = Vec::new();
+    for (kind, name) in [
+        ("ground-truth", source.as_str()),
+        ("detections", tracked.name.as_str()),
+    ] {
+        names.push(name.to_owned());
+        let m: MetricsResponse = b
+            .get_json(&format!(
+                "/api/metrics?dataset={}&split=test",
+                name.replace('+', "%2B")
+            ))
+            .await?;
+        let row_css =
+            format!("[data-testid=perception-row][data-source={kind}][data-dataset='{name}']");
+        let method = m
+            .table
+            .methods
+            .iter()
+            .find(|r| r.kind == MethodKind::Intervention)
+            .context("an intervention method row")?;
+        eventually!(format!("the {kind} row has its numbers"), {
+            Ok(b.wait_for(&row_css)
+                .await?
+                .attr("data-method")
+                .await?
+                .as_deref()
+                == Some(method.method.as_str()))
+        })?;
+        let row = b.wait_for(&row_css).await?;
+        let mut checked = 0;
+        for s in Scenario::BENCHMARK {
+            if !m.table.scenarios.contains(&s) {
+                continue;
+            }
+            let sm = method.scenarios.get(&s);
+            for (col, want) in [
+                ("acc50", sm.and_then(|x| x.acc_50)),
+                ("acc75", sm.and_then(|x| x.acc_75)),
+                ("macc", sm.and_then(|x| x.macc)),
+            ] {
+                let cell = row
+                    .find(Locator::Css(&format!(
+                        "[data-scenario={}][data-metric={col}]",
+                        s.as_str()
+                    )))
+                    .await?;
+                let shown = cell.attr("data-value").await?.unwrap_or_default();
+                let text = cell.text().await?;
+                let want_text = want.map(|v| v.to_string()).unwrap_or_default();
+                ensure!(
+                    shown == want_text && (want.is_none() || text.ends_with('%')),
+                    "{kind} · {} · {col}: the cell shows {text:?} ({shown:?}), the API says {want:?}",
+                    s.as_str()
+                );
+                checked += 1;
+            }
+        }
+        ensure!(checked > 0, "the {kind} row has no scored scenario");
+        let tracking = m.table.tracking.as_ref();
+        for (col, want) in [
+            ("hota", tracking.map(|t| t.all.hota)),
+            ("mota", tracking.map(|t| t.all.mota)),
+            ("idf1", tracking.map(|t| t.all.idf1)),
+        ] {
+            let cell = row
+                .find(Locator::Css(&format!("[data-metric={col}]")))
+                .await?;
+            let text = cell.text().await?;
+            match (kind, want) {
+                ("ground-truth", _) => ensure!(text == "—", "ground truth's {col} reads {text:?}"),
+                (_, Some(want)) => {
+                    let shown = cell.attr("data-value").await?.unwrap_or_default();
+                    ensure!(
+                        shown == want.map(|v| v.to_string()).unwrap_or_default(),
+                        "{kind} · {col}: the cell shows {text:?} ({shown:?}), the API says {want:?}"
+                    );
+                }
+                (_, None) => anyhow::bail!("the tracked data set's table has no tracking metrics"),
+            }
+        }
+    }
+    let rows = b
+        .client
+        .find_all(Locator::Css("[data-testid=perception-row]"))
+        .await?;
+    ensure!(
+        rows.len() == names.len(),
+        "{} perception rows for the family {names:?}",
+        rows.len()
+    );
+    b.client
+        .execute(
+            "document.querySelector('[data-testid=perception]').scrollIntoView()",
+            vec![],
+        )
+        .await?;
+    b.screenshot("15-perception").await?;
+    b.set_viewport(1920, 1080).await?;
+    b.screenshot("15b-perception-1920").await?;
+    b.set_viewport(800, 900).await?;
+    b.client
+        .execute(
+            "document.querySelector('[data-testid=perception]').scrollIntoView()",
+            vec![],
+        )
+        .await?;
+    b.screenshot("15c-perception-800").await?;
     b.close().await
 }

@@ -189,13 +189,34 @@ fn run(bin: &Path, args: &[&str], stdin: Option<&str>) -> Result<String> {
 
 /// A simulated, imported and scored database with three accounts, made once per process.
 pub fn template_db() -> Result<PathBuf> {
+    template().map(|t| t.db)
+}
+
+/// The template database plus a second data set: the same clips with a tracker's tracks
+/// (`causeway track --from-detections` over the simulator's noisy detections), imported and
+/// scored beside the first. Made once per process, from [`template_db`]'s simulation.
+pub fn tracked_template_db() -> Result<PathBuf> {
     static DB: OnceLock<Result<PathBuf, String>> = OnceLock::new();
-    DB.get_or_init(|| make_template().map_err(|e| format!("{e:#}")))
+    DB.get_or_init(|| make_tracked_template().map_err(|e| format!("{e:#}")))
         .clone()
         .map_err(|e| anyhow!(e))
 }
 
-fn make_template() -> Result<PathBuf> {
+#[derive(Debug, Clone)]
+struct Template {
+    /// The simulated data set (with `detections.json`).
+    data: PathBuf,
+    db: PathBuf,
+}
+
+fn template() -> Result<Template> {
+    static T: OnceLock<Result<Template, String>> = OnceLock::new();
+    T.get_or_init(|| make_template().map_err(|e| format!("{e:#}")))
+        .clone()
+        .map_err(|e| anyhow!(e))
+}
+
+fn make_template() -> Result<Template> {
     let bin = causeway_bin()?;
     ensure!(
         std::env::var_os("ORT_DYLIB_PATH").is_some_and(|p| Path::new(&p).is_file()),
@@ -209,7 +230,9 @@ fn make_template() -> Result<PathBuf> {
     let db = dir.join("template.db");
     let started = Instant::now();
     // 20 clips of seed 7: the shipped model gets some right, some wrong and abstains on some
-    // (the tests need each kind), and the set is a prefix of the default benchmark.
+    // (the tests need each kind), and the set is a prefix of the default benchmark. The noisy
+    // detections come from their own random stream (the clips are the same without them):
+    // the tracked data set of `tracked_template_db` is made from them.
     let clips = std::env::var("CAUSEWAY_E2E_CLIPS").unwrap_or_else(|_| "20".into());
     run(
         &bin,
@@ -221,6 +244,7 @@ fn make_template() -> Result<PathBuf> {
             &clips,
             "--seed",
             "7",
+            "--detections",
         ],
         None,
     )?;
@@ -258,6 +282,47 @@ fn make_template() -> Result<PathBuf> {
         "e2e: data set of {clips} clips simulated, imported and scored in {:.1} s",
         started.elapsed().as_secs_f64()
     );
+    Ok(Template { data, db })
+}
+
+fn make_tracked_template() -> Result<PathBuf> {
+    let bin = causeway_bin()?;
+    let base = template()?;
+    let dir = tempfile::Builder::new()
+        .prefix("causeway-e2e-tracked-")
+        .tempdir()?
+        .keep();
+    let tracked = dir.join("tracked");
+    let db = dir.join("template.db");
+    let started = Instant::now();
+    std::fs::copy(&base.db, &db)?;
+    run(
+        &bin,
+        &[
+            "track",
+            &base.data.to_string_lossy(),
+            "--out",
+            &tracked.to_string_lossy(),
+            "--from-detections",
+        ],
+        None,
+    )?;
+    run(
+        &bin,
+        &[
+            "import",
+            &tracked.to_string_lossy(),
+            "--db",
+            &db.to_string_lossy(),
+        ],
+        None,
+    )?;
+    // Scores the tracked clips; the first data set's results are already stored.
+    run(&bin, &["infer", "--db", &db.to_string_lossy()], None)?;
+    eprintln!(
+        "e2e: tracked data set made, imported and scored in {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
     Ok(db)
 }
 
@@ -270,13 +335,23 @@ pub struct Server {
 }
 
 impl Server {
+    /// A server on a copy of [`template_db`].
     pub fn start() -> Result<Server> {
+        Self::start_on(&template_db()?)
+    }
+
+    /// A server on a copy of [`tracked_template_db`]: the simulated data set and its tracked
+    /// twin.
+    pub fn start_tracked() -> Result<Server> {
+        Self::start_on(&tracked_template_db()?)
+    }
+
+    fn start_on(template: &Path) -> Result<Server> {
         let bin = causeway_bin()?;
         let dist = frontend_dist()?;
-        let template = template_db()?;
         let dir = tempfile::tempdir()?;
         let db = dir.path().join("causeway.db");
-        std::fs::copy(&template, &db)?;
+        std::fs::copy(template, &db)?;
         let mut child = Command::new(&bin)
             .args([
                 "serve",
@@ -339,6 +414,8 @@ pub struct Browser {
     driver: Child,
     pub client: Client,
     _profile: tempfile::TempDir,
+    /// Window minus viewport, in pixels.
+    chrome: (u32, u32),
 }
 
 const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
@@ -395,7 +472,16 @@ impl Browser {
             driver,
             client,
             _profile: profile,
+            chrome: (dw, dh),
         })
+    }
+
+    /// Resizes the window so that the *viewport* is `width × height` (the tests start at
+    /// 1280×720, the layout's target; the style guide wants 1920×1080 and ~800 px wide too).
+    pub async fn set_viewport(&self, width: u32, height: u32) -> Result<()> {
+        let (dw, dh) = self.chrome;
+        self.client.set_window_size(width + dw, height + dh).await?;
+        Ok(())
     }
 
     pub async fn close(mut self) -> Result<()> {

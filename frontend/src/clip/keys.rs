@@ -9,6 +9,8 @@ use web_sys::KeyboardEvent;
 use super::ClipState;
 
 /// True when the key goes to a text field, a select or the scrubber, not to the shortcuts.
+/// A focused checkbox keeps only the keys that operate it (Space, Enter): every other key is
+/// still a shortcut, so ticking "Ground-truth boxes" does not switch the keyboard off.
 pub fn typing_in_a_field(ev: &KeyboardEvent) -> bool {
     let Some(el) = ev
         .target()
@@ -16,7 +18,24 @@ pub fn typing_in_a_field(ev: &KeyboardEvent) -> bool {
     else {
         return false;
     };
-    matches!(el.tag_name().as_str(), "INPUT" | "TEXTAREA" | "SELECT")
+    match el.tag_name().as_str() {
+        "INPUT" => {
+            let kind = el.get_attribute("type").unwrap_or_default();
+            !is_toggle_input(&kind) || operates_a_toggle(&ev.key())
+        }
+        "TEXTAREA" | "SELECT" => true,
+        _ => false,
+    }
+}
+
+/// A checkbox or radio button: a field that takes no text.
+fn is_toggle_input(kind: &str) -> bool {
+    kind.eq_ignore_ascii_case("checkbox") || kind.eq_ignore_ascii_case("radio")
+}
+
+/// The keys a focused checkbox or radio button acts on itself.
+fn operates_a_toggle(key: &str) -> bool {
+    matches!(key, " " | "Enter" | "Tab")
 }
 
 /// Handles one key press in the clip view; returns whether it was a shortcut.
@@ -43,6 +62,7 @@ pub fn handle(s: ClipState, ev: &KeyboardEvent, next_clip: impl Fn(i32)) -> bool
         "k" | "K" => next_clip(-1),
         "u" | "U" if s.can_review => s.label.undo(),
         "h" | "H" => s.label.toggle_history(),
+        "g" | "G" if s.tracked => s.show_gt.update(|on| *on = !*on),
         "a" | "A" if s.can_review => s.label.toggle_ambiguous(),
         "l" | "L" if s.can_review => s.label.set_cause(LabelCause::TrafficLight),
         "p" | "P" if s.can_review => s.label.set_cause(LabelCause::StopSign),
@@ -73,4 +93,17 @@ pub fn handle(s: ClipState, ev: &KeyboardEvent, next_clip: impl Fn(i32)) -> bool
         }
     }
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_focused_checkbox_keeps_space_but_not_the_letter_shortcuts() {
+        assert!(is_toggle_input("checkbox") && is_toggle_input("RADIO"));
+        assert!(!is_toggle_input("text") && !is_toggle_input("range") && !is_toggle_input(""));
+        assert!(operates_a_toggle(" ") && operates_a_toggle("Enter"));
+        assert!(!operates_a_toggle("g") && !operates_a_toggle("ArrowRight"));
+    }
 }

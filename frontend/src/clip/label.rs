@@ -41,18 +41,31 @@ pub struct LabelCtl {
     clip: ClipKey,
 }
 
+/// The data set's ground truth as a label of the *shown* tracks: its risk objects themselves,
+/// or on a tracked clip the shown tracks that stand for them at the judged frame
+/// (`ground_truth.risk_tracks`) — never the ground truth's own ids, which name other tracks.
 fn from_dataset(d: &ClipDetail) -> LabelState {
-    let cause = match d.ground_truth.cause {
+    let mut risk_objects = if d.ground_truth.tracks.is_some() {
+        d.ground_truth.risk_tracks.clone()
+    } else {
+        d.ground_truth.risk_objects.clone()
+    };
+    risk_objects.sort();
+    risk_objects.dedup();
+    LabelState {
+        risk_objects,
+        cause: dataset_cause(d.ground_truth.cause),
+        ambiguous: false,
+        comment: String::new(),
+    }
+}
+
+fn dataset_cause(cause: Cause) -> LabelCause {
+    match cause {
         Cause::Object => LabelCause::Object,
         Cause::TrafficLight => LabelCause::TrafficLight,
         Cause::StopSign => LabelCause::StopSign,
         _ => LabelCause::None,
-    };
-    LabelState {
-        risk_objects: d.ground_truth.risk_objects.clone(),
-        cause,
-        ambiguous: false,
-        comment: String::new(),
     }
 }
 
@@ -244,14 +257,17 @@ impl LabelCtl {
     }
 }
 
-fn state_words(s: &LabelState) -> String {
+/// A label in words; `prefix` goes before each track number ("#" for a tracker's tracks,
+/// "gt " for the ground truth's own).
+fn state_words(s: &LabelState, prefix: &str) -> String {
     let what = match s.cause {
+        LabelCause::Object if s.risk_objects.is_empty() => "an object, but no shown track".into(),
         LabelCause::Object => format!(
             "object{} {}",
             if s.risk_objects.len() > 1 { "s" } else { "" },
             s.risk_objects
                 .iter()
-                .map(|t| t.to_string())
+                .map(|t| format!("{prefix}{t}"))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
@@ -274,7 +290,11 @@ fn when(at: &str) -> String {
 #[component]
 pub fn LabelPanel(s: ClipState) -> impl IntoView {
     let l = s.label;
+    let hash = if s.tracked { "#" } else { "" };
     let status = move || match l.status.get() {
+        LabelStatus::Unreviewed if s.tracked => {
+            "Not reviewed: the data set's ground truth, on the shown tracks.".to_owned()
+        }
         LabelStatus::Unreviewed => "Not reviewed: showing the data set's ground truth.".to_owned(),
         LabelStatus::Saving => "Saving…".to_owned(),
         LabelStatus::Saved => l
@@ -298,7 +318,23 @@ pub fn LabelPanel(s: ClipState) -> impl IntoView {
         LabelStatus::Unreviewed => "status",
         _ => "status bad",
     };
-    let dataset = s.detail.with_value(|d| state_words(&from_dataset(d)));
+    // What the data set says, in its own ids (the ground truth's tracks on a tracked clip), and
+    // on a tracked clip which shown track stands for each risk object.
+    let (dataset, cover, uncovered) = s.detail.with_value(|d| {
+        let own = LabelState {
+            risk_objects: d.ground_truth.risk_objects.clone(),
+            cause: dataset_cause(d.ground_truth.cause),
+            ambiguous: false,
+            comment: String::new(),
+        };
+        let prefix = if s.tracked { "gt " } else { "" };
+        let cover = super::tracking::risk_cover(d, super::judged_frame(d));
+        (
+            state_words(&own, prefix),
+            super::tracking::cover_words(&cover, super::judged_frame(d)),
+            super::tracking::any_uncovered(&cover),
+        )
+    });
     let chips = move || {
         let risk = l.state.with(|st| st.risk_objects.clone());
         s.window.get().map(|_| {
@@ -332,14 +368,15 @@ pub fn LabelPanel(s: ClipState) -> impl IntoView {
             <Show when=move || l.conflict.with(|c| c.is_some())>
                 <div class="conflict" data-testid="label-conflict">
                     {move || l.conflict.get().map(|c| view! {
-                        <p>{format!("{} saved version {} at {} while you were editing: {}.", c.reviewer, c.version, when(&c.updated_at), state_words(&c.state))}</p>
-                        <p>{format!("Yours: {}.", l.state.with(state_words))}</p>
+                        <p>{format!("{} saved version {} at {} while you were editing: {}.", c.reviewer, c.version, when(&c.updated_at), state_words(&c.state, hash))}</p>
+                        <p>{format!("Yours: {}.", l.state.with(|st| state_words(st, hash)))}</p>
                     })}
                     <button class="danger" data-testid="keep-mine" on:click=move |_| l.keep_mine()>"Keep mine (overwrite theirs)"</button>
                     <button data-testid="take-theirs" on:click=move |_| l.take_theirs()>"Take theirs"</button>
                 </div>
             </Show>
-            <p class="current" data-testid="label-current">{move || l.state.with(state_words)}</p>
+            <p class="current" data-testid="label-current">{move || l.state.with(|st| state_words(st, hash))}</p>
+            {cover.map(|c| view! { <p class="cover" class:uncovered=uncovered data-testid="gt-cover">{c}</p> })}
             {if s.can_review {
                 view! {
                     <div class="editor" data-testid="label-editor">
@@ -367,14 +404,14 @@ pub fn LabelPanel(s: ClipState) -> impl IntoView {
                 }
                 .into_any()
             }}
-            <p class="meta">{format!("Data set says: {dataset}.")}</p>
+            <p class="meta" data-testid="dataset-says">{format!("Data set says: {dataset}.")}</p>
             {move || l.history.get().map(|h| match h {
                 Err(e) => view! { <p class="error">{e}</p> }.into_any(),
                 Ok(list) if list.is_empty() => view! { <p class="hint" data-testid="history">"No changes yet."</p> }.into_any(),
                 Ok(list) => view! {
                     <ol class="history" data-testid="history">
                         {list.into_iter().rev().map(|c| view! {
-                            <li>{format!("v{} · {} · {} · {}: {}", c.version, c.reviewer, when(&c.at), c.action, state_words(&c.after))}</li>
+                            <li>{format!("v{} · {} · {} · {}: {}", c.version, c.reviewer, when(&c.at), c.action, state_words(&c.after, hash))}</li>
                         }).collect_view()}
                     </ol>
                 }.into_any(),

@@ -12,6 +12,7 @@ mod label;
 mod player;
 mod risk_chart;
 mod timeline;
+mod tracking;
 mod whatif;
 
 use causeway_core::TrackId;
@@ -24,6 +25,7 @@ use crate::app::session;
 use crate::format::{track_colour, wire, words};
 use crate::route;
 
+pub use tracking::tracker_name;
 pub use whatif::WhatIf;
 
 /// Everything the clip's panels share.
@@ -43,6 +45,11 @@ pub struct ClipState {
     pub label: label::LabelCtl,
     pub loaded: RwSignal<u32>,
     pub can_review: bool,
+    /// A tracker made the shown tracks and the ground truth has its own (two id spaces, see
+    /// [`tracking`]).
+    pub tracked: bool,
+    /// Draw every ground-truth track's box over the shown ones (tracked clips; key G).
+    pub show_gt: RwSignal<bool>,
 }
 
 impl ClipState {
@@ -68,12 +75,30 @@ impl ClipState {
         self.detail
             .with_value(|d| d.tracks.iter().find(|t| t.id == track).map(|t| t.category))
     }
-    /// "pedestrian 3", for hovers and lists.
+    /// "pedestrian 3", for hovers and lists; "pedestrian #3" when a tracker made the tracks
+    /// (a tracker's id, never to be read as the ground truth's track 3).
     pub fn track_name(&self, track: TrackId) -> String {
+        let hash = if self.tracked { "#" } else { "" };
         match self.category(track) {
-            Some(c) => format!("{} {track}", crate::format::category(c)),
-            None => format!("object {track}"),
+            Some(c) => format!("{} {hash}{track}", crate::format::category(c)),
+            None => format!("object {hash}{track}"),
         }
+    }
+    /// The number printed for a track: "9", or "#9" for a tracker's id.
+    pub fn track_number(&self, track: TrackId) -> String {
+        if self.tracked {
+            format!("#{track}")
+        } else {
+            track.to_string()
+        }
+    }
+    /// Is the label in effect the data set's own, untouched by a reviewer? On a tracked clip
+    /// its risk objects are then drawn from the ground truth's own boxes, not the shown
+    /// tracks'.
+    pub fn dataset_label_in_effect(&self) -> bool {
+        self.label
+            .status
+            .with(|st| *st == label::LabelStatus::Unreviewed)
     }
     /// The objects of the current window in the one order every panel shares (see
     /// [`window_objects`]); reactive on the window.
@@ -195,6 +220,7 @@ fn ClipLoaded(d: ClipDetail) -> impl IntoView {
         .map(|r| r.windows.clone())
         .unwrap_or_default();
     let label = label::LabelCtl::new(&d);
+    let tracked = d.ground_truth.tracks.is_some();
     let detail = StoredValue::new(d);
     let frame = RwSignal::new(start);
     let s = ClipState {
@@ -210,6 +236,8 @@ fn ClipLoaded(d: ClipDetail) -> impl IntoView {
         label,
         loaded: RwSignal::new(0),
         can_review: session.can_review(),
+        tracked,
+        show_gt: RwSignal::new(tracked && route::get(&pairs, "gt") == Some("1")),
     };
     whatif::run(s);
     // The frame in the URL, whenever the player rests.
@@ -221,6 +249,14 @@ fn ClipLoaded(d: ClipDetail) -> impl IntoView {
                 "frame",
                 &f.to_string(),
             ));
+        }
+    });
+    // The ground-truth overlay in the URL too (a view to share), only while it is on.
+    Effect::new(move |_| {
+        let on = s.show_gt.get();
+        let pairs = route::location().pairs_untracked();
+        if on != (route::get(&pairs, "gt") == Some("1")) {
+            route::replace_query(&route::with(&pairs, "gt", if on { "1" } else { "" }));
         }
     });
     // J / K: the clip list of the current filter.

@@ -4,12 +4,24 @@
 //! Colours: each track its own Okabe–Ito colour with its number printed on the box; the
 //! ground-truth risk object gets a red *solid* outline and a "GT" tag, the model's answer a
 //! green *dashed* outline and a "pred" tag (the paper's Fig. 3, plus a cue that is not colour).
+//!
+//! A tracked clip (a tracker made the shown tracks, see [`super::tracking`]): every box is
+//! labelled with the tracker's id, category and detection score ("#12 vehicle 0.87"); while the
+//! data set's label is in effect its risk object is drawn at the ground truth's *own* box (never
+//! at the shown track that happens to carry the same number); the "Ground-truth boxes" toggle
+//! (key G) overlays every ground-truth box as a thin dashed neutral outline ("gt 3"). The
+//! overlay takes no clicks: a label always names shown tracks.
 
-use causeway_core::TrackId;
+use causeway_core::{Category, TrackId};
 use leptos::prelude::*;
+use wasm_bindgen::JsCast;
 
 use super::ClipState;
+use super::tracking;
 use crate::format::{GT_RED, PRED_GREEN};
+
+/// Approximate advance of one character of the box tags (font size 10 in image units × k).
+const CHAR_W: f32 = 5.9;
 
 #[component]
 pub fn FramePlayer(s: ClipState) -> impl IntoView {
@@ -75,12 +87,51 @@ pub fn FramePlayer(s: ClipState) -> impl IntoView {
             format!("{}{state}", s.track_name(t))
         })
     };
+    let provenance = s
+        .detail
+        .with_value(|d| d.tracking.as_ref().map(tracking::provenance));
+    let source = s.detail.with_value(|d| {
+        d.tracking
+            .as_ref()
+            .map(|t| format!("tracked from data set {}", t.source_dataset))
+    });
+    let gt_legend = move || {
+        if s.tracked && s.dataset_label_in_effect() {
+            "GT: risk object (data set's box)"
+        } else {
+            "GT: risk object (label)"
+        }
+    };
     view! {
         <div class="player" data-testid="player">
+            {s.tracked.then(|| view! {
+                <div class="track-row">
+                    <span class="provenance" data-testid="track-provenance" title=source.clone().unwrap_or_default()>
+                        {provenance.clone().unwrap_or_else(|| "Tracks: not the data set's own (not ground truth)".into())}
+                    </span>
+                    <label class="check gt-toggle" title="key G">
+                        <input
+                            type="checkbox"
+                            data-testid="gt-toggle"
+                            prop:checked=move || s.show_gt.get()
+                            on:change=move |ev| {
+                                s.show_gt.set(event_target_checked(&ev));
+                                // Give the keys back to the shortcuts: a focused checkbox
+                                // would take the next Space.
+                                if let Some(el) = ev.target().and_then(|t| t.dyn_into::<web_sys::HtmlElement>().ok()) {
+                                    let _ = el.blur();
+                                }
+                            }
+                        />
+                        "Ground-truth boxes (G)"
+                    </label>
+                </div>
+            })}
             <div class="stage" style:aspect-ratio=format!("{w} / {h}")>
                 {images}
                 <svg class="boxes" viewBox=format!("0 0 {w} {h}") preserveAspectRatio="none">
                     <Boxes s=s />
+                    <GroundTruthBoxes s=s />
                 </svg>
                 <Show when=move || { s.loaded.get() < n }>
                     <span class="buffering">{move || format!("loading frames {} / {n}", s.loaded.get())}</span>
@@ -88,8 +139,13 @@ pub fn FramePlayer(s: ClipState) -> impl IntoView {
             </div>
             <Controls s=s n=n />
             <div class="under-player">
-                <span class="legend-item"><span class="cue gt"></span>"GT: risk object (label)"</span>
+                <span class="legend-item"><span class="cue gt"></span>{gt_legend}</span>
                 <span class="legend-item"><span class="cue pred"></span>"pred: model's answer"</span>
+                {s.tracked.then(|| view! {
+                    <Show when=move || s.show_gt.get()>
+                        <span class="legend-item"><span class="cue gt-track"></span>"gt n: ground-truth track"</span>
+                    </Show>
+                })}
                 <span class="hovered">{move || hovered().unwrap_or_else(|| if s.can_review { "click a box: risk object · shift-click: add".into() } else { "hover a box to name it".into() })}</span>
             </div>
         </div>
@@ -100,7 +156,14 @@ pub fn FramePlayer(s: ClipState) -> impl IntoView {
 fn Boxes(s: ClipState) -> impl IntoView {
     move || {
         let f = s.frame.get();
-        let gt = s.label.state.with(|l| l.risk_objects.clone());
+        // On a tracked clip whose label is still the data set's, the risk object is the ground
+        // truth's own track, drawn by `GroundTruthBoxes`: no shown track is marked GT.
+        let gt = if s.tracked && s.dataset_label_in_effect() {
+            Vec::new()
+        } else {
+            s.label.state.with(|l| l.risk_objects.clone())
+        };
+        let tracked = s.tracked;
         let pred = s
             .window
             .with(|w| w.as_ref().and_then(|w| w.abstaining_risk_object));
@@ -108,25 +171,44 @@ fn Boxes(s: ClipState) -> impl IntoView {
         let hover = s.hover.get();
         // Tags and strokes in units of the image, sized to read as ~11 px at the usual width.
         let k = s.detail.with_value(|d| d.image_width as f32 / 600.0);
-        let tracks: Vec<(TrackId, [f32; 4])> = s.detail.with_value(|d| {
+        let tracks: Vec<(TrackId, Category, Option<f32>, [f32; 4])> = s.detail.with_value(|d| {
             d.tracks
                 .iter()
                 .filter_map(|t| {
                     t.boxes
                         .iter()
                         .find(|b| b.frame == f)
-                        .map(|b| (t.id, b.bbox))
+                        .map(|b| (t.id, t.category, b.score, b.bbox))
                 })
                 .collect()
         });
         tracks
             .into_iter()
-            .map(|(id, [x1, y1, x2, y2])| {
+            .map(|(id, cat, score, [x1, y1, x2, y2])| {
+                let (bw, bh) = ((x2 - x1).max(1.0), (y2 - y1).max(1.0));
+                // A tracked box's tag: as much of "#12 vehicle 0.87" as fits the box (plus a
+                // little), all of it while hovered.
+                let tag = if !tracked {
+                    id.0.to_string()
+                } else if hover == Some(id) {
+                    tracking::box_label(id, cat, score)
+                } else {
+                    tracking::fitting_box_label(id, cat, score, (bw / k + 20.0) / CHAR_W)
+                };
+                let title = if tracked {
+                    let score = score
+                        .filter(|v| v.is_finite())
+                        .map(|v| format!(" · detection score {v:.2}"))
+                        .unwrap_or_default();
+                    format!("{}{score}", s.track_name(id))
+                } else {
+                    s.track_name(id)
+                };
+                let tag_w = (4.0 + CHAR_W * tag.chars().count() as f32) * k;
                 let colour = s.colour(id);
                 let is_gt = gt.contains(&id);
                 let is_pred = pred == Some(id);
                 let is_removed = removed.contains(&id);
-                let (bw, bh) = ((x2 - x1).max(1.0), (y2 - y1).max(1.0));
                 let click = move |ev: leptos::ev::MouseEvent| {
                     if s.can_review {
                         s.label.set_risk(id, ev.shift_key());
@@ -145,7 +227,7 @@ fn Boxes(s: ClipState) -> impl IntoView {
                         on:mouseleave=move |_| s.hover.set(None)
                         on:click=click
                     >
-                        <title>{s.track_name(id)}</title>
+                        <title>{title}</title>
                         <rect x=x1 y=y1 width=bw height=bh fill=colour fill-opacity="0.08" stroke=colour stroke-width=2.0 * k />
                         {is_gt.then(|| view! {
                             <rect x=x1 - 2.0 * k y=y1 - 2.0 * k width=bw + 4.0 * k height=bh + 4.0 * k fill="none" stroke=GT_RED stroke-width=2.5 * k />
@@ -157,8 +239,8 @@ fn Boxes(s: ClipState) -> impl IntoView {
                             <rect x=x2 - 22.0 * k y=y2 + 5.0 * k width=27.0 * k height=13.0 * k fill=PRED_GREEN />
                             <text x=x2 - 20.0 * k y=y2 + 15.0 * k font-size=10.0 * k class="tag">"pred"</text>
                         })}
-                        <rect x=x1 y=y2 - 13.0 * k width=(8.0 + 6.0 * id.0.to_string().len() as f32) * k height=13.0 * k fill=colour />
-                        <text x=x1 + 2.0 * k y=y2 - 3.0 * k font-size=10.0 * k class="num-tag">{id.0}</text>
+                        <rect x=x1 y=y2 - 13.0 * k width=tag_w height=13.0 * k fill=colour />
+                        <text x=x1 + 2.0 * k y=y2 - 3.0 * k font-size=10.0 * k class="num-tag" data-testid="box-label">{tag}</text>
                         {is_removed.then(|| view! {
                             <line x1=x1 y1=y1 x2=x2 y2=y2 stroke="#222" stroke-width=2.0 * k />
                             <line x1=x2 y1=y1 x2=x1 y2=y2 stroke="#222" stroke-width=2.0 * k />
@@ -167,6 +249,76 @@ fn Boxes(s: ClipState) -> impl IntoView {
                 }
             })
             .collect_view()
+    }
+}
+
+/// The ground truth's own boxes of the current frame on a tracked clip: its risk objects in the
+/// GT style while the data set's label is in effect (or always, with the toggle on), every
+/// other ground-truth track as a thin dashed neutral outline while the toggle is on.
+#[component]
+fn GroundTruthBoxes(s: ClipState) -> impl IntoView {
+    move || {
+        if !s.tracked {
+            return None;
+        }
+        let f = s.frame.get();
+        let all = s.show_gt.get();
+        let dataset_label = s.dataset_label_in_effect();
+        let k = s.detail.with_value(|d| d.image_width as f32 / 600.0);
+        let boxes: Vec<(TrackId, [f32; 4], bool)> = s.detail.with_value(|d| {
+            let risk = &d.ground_truth.risk_objects;
+            d.ground_truth
+                .tracks
+                .iter()
+                .flatten()
+                .filter_map(|t| {
+                    let b = t.boxes.iter().find(|b| b.frame == f)?;
+                    let is_risk = risk.contains(&t.id);
+                    (all || (is_risk && dataset_label)).then_some((t.id, b.bbox, is_risk))
+                })
+                .collect()
+        });
+        // Neutral boxes first, the risk objects on top.
+        let mut boxes = boxes;
+        boxes.sort_by_key(|(id, _, risk)| (*risk, *id));
+        Some(
+            boxes
+                .into_iter()
+                .map(|(id, [x1, y1, x2, y2], is_risk)| {
+                    let (bw, bh) = ((x2 - x1).max(1.0), (y2 - y1).max(1.0));
+                    let tag = match (is_risk, dataset_label) {
+                        (true, true) => format!("GT · gt {id}"),
+                        (true, false) => format!("data set GT · gt {id}"),
+                        (false, _) => format!("gt {id}"),
+                    };
+                    let tag_w = (4.0 + CHAR_W * tag.chars().count() as f32) * k;
+                    // Tags sit above the box's top-right corner: the shown track's tag is at its
+                    // bottom-left, the prediction's at its bottom-right.
+                    let tx = (x2 - tag_w).max(0.0);
+                    let ty = (y1 - 16.0 * k).max(0.0);
+                    view! {
+                        <g class="gt-box" class:risk=is_risk data-testid="gt-box" data-gt-track=id.0 data-risk=is_risk.to_string() data-bbox=format!("{x1} {y1} {x2} {y2}")>
+                            {if is_risk {
+                                view! {
+                                    <rect x=x1 - 2.0 * k y=y1 - 2.0 * k width=bw + 4.0 * k height=bh + 4.0 * k fill="none" stroke=GT_RED stroke-width=2.5 * k />
+                                    <rect x=tx y=ty width=tag_w height=13.0 * k fill=GT_RED />
+                                    <text x=tx + 2.0 * k y=ty + 10.0 * k font-size=10.0 * k class="tag">{tag}</text>
+                                }
+                                .into_any()
+                            } else {
+                                view! {
+                                    <rect x=x1 y=y1 width=bw height=bh fill="none" stroke="#000" stroke-opacity="0.55" stroke-width=2.4 * k />
+                                    <rect x=x1 y=y1 width=bw height=bh fill="none" stroke="#fff" stroke-width=1.2 * k stroke-dasharray=format!("{} {}", 4.0 * k, 3.0 * k) />
+                                    <rect x=tx y=ty width=tag_w height=13.0 * k fill="#333" fill-opacity="0.8" />
+                                    <text x=tx + 2.0 * k y=ty + 10.0 * k font-size=10.0 * k class="tag">{tag}</text>
+                                }
+                                .into_any()
+                            }}
+                        </g>
+                    }
+                })
+                .collect_view(),
+        )
     }
 }
 

@@ -121,6 +121,7 @@ pub fn RiskChart(s: ClipState) -> impl IntoView {
                 let colour = s.colour(b.track);
                 let track = b.track;
                 let name = s.track_name(track);
+                let tick = s.track_number(track);
                 let hovered = hover == Some(track);
                 let key = if i < 9 { format!("{}", i + 1) } else { String::new() };
                 match b.slot {
@@ -132,7 +133,7 @@ pub fn RiskChart(s: ClipState) -> impl IntoView {
                                 <title>{format!("{name}: P(go) {} with it removed", percent(p as f64))}</title>
                                 <rect x=x y=top width=bw height=(y(0.0) - top).max(0.5) fill=colour stroke=if hovered { "#000" } else { "none" } stroke-width="2" />
                                 <text x=x + bw / 2.0 y=top - 3.0 class="value" text-anchor="middle">{bar_value(p, slot)}</text>
-                                <text x=x + bw / 2.0 y=H - BOTTOM + 13.0 class="tick" text-anchor="middle">{track.0}</text>
+                                <text x=x + bw / 2.0 y=H - BOTTOM + 13.0 class="tick" text-anchor="middle">{tick.clone()}</text>
                                 <text x=x + bw / 2.0 y=H - BOTTOM + 25.0 class="key" text-anchor="middle">{key}</text>
                             </g>
                         }
@@ -144,7 +145,7 @@ pub fn RiskChart(s: ClipState) -> impl IntoView {
                             <title>{format!("{name}: not tested — this method removes only the objects its attention covers")}</title>
                             <rect x=x y=y(1.0) width=bw height=y(0.0) - y(1.0) fill="none" stroke=colour stroke-dasharray="1 3" />
                             <text x=x + bw / 2.0 y=y(0.75) class="tick" text-anchor="middle" transform=format!("rotate(-90 {} {})", x + bw / 2.0, y(0.75))>"not tested"</text>
-                            <text x=x + bw / 2.0 y=H - BOTTOM + 13.0 class="tick" text-anchor="middle">{track.0}</text>
+                            <text x=x + bw / 2.0 y=H - BOTTOM + 13.0 class="tick" text-anchor="middle">{tick.clone()}</text>
                             <text x=x + bw / 2.0 y=H - BOTTOM + 25.0 class="key" text-anchor="middle">{key}</text>
                         </g>
                     }
@@ -155,7 +156,7 @@ pub fn RiskChart(s: ClipState) -> impl IntoView {
                             <title>{format!("{name}: removed in this what-if")}</title>
                             <rect x=x y=y(1.0) width=bw height=y(0.0) - y(1.0) fill="none" stroke=colour stroke-dasharray="3 3" />
                             <text x=x + bw / 2.0 y=y(0.5) class="tick" text-anchor="middle">"off"</text>
-                            <text x=x + bw / 2.0 y=H - BOTTOM + 13.0 class="tick" text-anchor="middle">{track.0}</text>
+                            <text x=x + bw / 2.0 y=H - BOTTOM + 13.0 class="tick" text-anchor="middle">{tick.clone()}</text>
                         </g>
                     }
                     .into_any(),
