@@ -133,9 +133,24 @@ pub fn effective_risk(clip: &Clip, label: Option<&ReviewLabel>) -> Vec<TrackId> 
     }
 }
 
-/// Does the reviewer's label disagree with the data set's ground truth?
+/// The shown tracks that stand for the data set's risk objects at the judged frame: the risk
+/// set itself when the shown tracks are the labelled ones (`metrics::risk_tracks_at`).
+pub fn shown_risk_tracks(clip: &Clip) -> Vec<TrackId> {
+    if clip.tracks_are_labelled() {
+        return clip.risk_objects.clone();
+    }
+    let frame = judged_frame(clip);
+    let risk = clip.risk_objects.iter().copied().collect();
+    causeway_core::metrics::risk_tracks_at(clip, &risk, &clip.risk_boxes_at(frame), frame)
+        .into_iter()
+        .collect()
+}
+
+/// Does the reviewer's label disagree with the data set's ground truth? The label names shown
+/// tracks, so on a tracked clip it is compared with the tracks that stand for the ground
+/// truth's risk objects at the judged frame ([`shown_risk_tracks`]), never with its own ids.
 pub fn disagrees(clip: &Clip, label: &ReviewLabel) -> bool {
-    let mut dataset = clip.risk_objects.clone();
+    let mut dataset = shown_risk_tracks(clip);
     dataset.sort_unstable();
     let mut reviewed = label.state.risk_objects.clone();
     reviewed.sort_unstable();
@@ -697,18 +712,7 @@ impl Service {
                     .ground_truth
                     .as_ref()
                     .map(|gt| gt.tracks.iter().map(track_info).collect()),
-                risk_tracks: {
-                    let frame = judged_frame(clip);
-                    let risk = clip.risk_objects.iter().copied().collect();
-                    causeway_core::metrics::risk_tracks_at(
-                        clip,
-                        &risk,
-                        &clip.risk_boxes_at(frame),
-                        frame,
-                    )
-                    .into_iter()
-                    .collect()
-                },
+                risk_tracks: shown_risk_tracks(clip),
             },
             tracking: dataset.tracking.clone(),
             label,
