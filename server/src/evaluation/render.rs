@@ -154,7 +154,11 @@ pub fn tracking_cells(table: &Table) -> Option<Vec<Vec<String>>> {
 /// the tracking metrics over all clips.
 pub fn comparison_cells(tables: &[Table]) -> Vec<Vec<String>> {
     use causeway_core::Scenario;
-    let mut header = vec!["data set".to_owned(), "tracks".to_owned(), "method".to_owned()];
+    let mut header = vec![
+        "data set".to_owned(),
+        "tracks".to_owned(),
+        "method".to_owned(),
+    ];
     for s in Scenario::BENCHMARK {
         for m in ["Acc@0.5", "Acc@0.75", "mAcc"] {
             header.push(format!("{} {m}", short_scenario(s)));
