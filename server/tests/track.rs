@@ -323,6 +323,19 @@ fn evaluate_scores_tracked_boxes_by_iou_and_reports_tracking_side_by_side() {
         "{:?}",
         largest(&tables[1])
     );
+    // The baselines that read the simulator's state by track id cannot run on a tracker's.
+    let names = |t: &causeway_core::table::Table| {
+        t.methods
+            .iter()
+            .map(|m| m.method.clone())
+            .collect::<Vec<_>>()
+    };
+    assert!(names(&tables[0]).contains(&"ttc".to_owned()));
+    assert!(
+        tables[1].methods.iter().all(|m| !m.oracle_state),
+        "{:?}",
+        names(&tables[1])
+    );
     // The text form prints the sources side by side.
     let text = causeway(
         work.path(),

@@ -266,7 +266,11 @@ pub async fn evaluate_with(
             });
         }
     }
-    for baseline in BASELINES {
+    // The oracle-state baselines look tracks up in the simulator's bird's-eye view by id; a
+    // tracker's ids are not its ids, so on a tracked data set they could only abstain (or, for
+    // range, guess from image geometry under a name that promises exact state): left out.
+    let tracked = clips.iter().any(|c| !c.tracks_are_labelled());
+    for baseline in BASELINES.iter().filter(|b| !(tracked && b.oracle_state)) {
         let results: Vec<WindowResult> = clips
             .iter()
             .flat_map(|clip| metrics::windows(clip, window_len).map(|w| (baseline.run)(clip, w)))
