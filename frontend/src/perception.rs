@@ -193,6 +193,12 @@ pub fn Perception(list: Vec<DatasetInfo>, dataset: String, split: String) -> imp
             })
             .collect_view()
     };
+    let by_scenario = members
+        .iter()
+        .zip(&results)
+        .filter(|(d, _)| d.tracking.is_some())
+        .map(|(d, r)| view! { <TrackingRow d=d.clone() r=*r /> })
+        .collect_view();
     let rows = members
         .into_iter()
         .zip(results)
@@ -218,6 +224,21 @@ pub fn Perception(list: Vec<DatasetInfo>, dataset: String, split: String) -> imp
                     <tbody>{rows}</tbody>
                 </table>
             </div>
+            <h3>"Tracking per scenario"</h3>
+            <div class="table-scroll">
+                <table class="metrics perception-table" data-testid="tracking-table">
+                    <thead>
+                        <tr>
+                            <th rowspan="2" class="source">"tracks from"</th>
+                            {scenarios.iter().map(|s| view! { <th colspan="3" class="group" scope="colgroup">{words(&wire(s))}</th> }).collect_view()}
+                        </tr>
+                        <tr>
+                            {scenarios.iter().map(|_| view! { <th class="sub">"HOTA"</th><th class="sub">"MOTA"</th><th class="sub last">"IDF1"</th> }).collect_view()}
+                        </tr>
+                    </thead>
+                    <tbody>{by_scenario}</tbody>
+                </table>
+            </div>
             <p class="hint">
                 {format!(
                     "Split {split_words}. HOTA, MOTA, IDF1: the tracker's tracks against the ground truth's (TrackEval's definitions); — for the ground truth itself. Then each row's own evaluation table (GET /api/metrics), its first intervention method: the named object counts as right when its box overlaps a ground-truth risk object's box (IoU ≥ 0.5 / 0.75; mAcc averages IoU 0.5–0.95), whatever ids the tracker gave. Hover a cell for the samples behind it."
@@ -226,6 +247,60 @@ pub fn Perception(list: Vec<DatasetInfo>, dataset: String, split: String) -> imp
         </section>
     }
     .into_any()
+}
+
+/// One tracked data set's HOTA, MOTA and IDF1 in each of the paper's four scenarios, as its
+/// table (`tracking.scenarios`) has them.
+#[component]
+fn TrackingRow(d: DatasetInfo, r: RwSignal<Loaded>) -> impl IntoView {
+    let source = source_words(&d);
+    let name = d.name.clone();
+    move || {
+        let cells = match r.get() {
+            None => view! { <td colspan="12" class="loading">"Computing…"</td> }.into_any(),
+            Some(Err(e)) => view! { <td colspan="12" class="error-cell">{e.message}</td> }.into_any(),
+            Some(Ok(m)) => match m.table.tracking {
+                None => view! {
+                    <td colspan="12" class="unscored last">"this server's table has no tracking metrics for this data set"</td>
+                }
+                .into_any(),
+                Some(t) => Scenario::BENCHMARK
+                    .iter()
+                    .map(|s| {
+                        let scenario = words(&wire(s));
+                        let Some(summary) = t.scenarios.get(s) else {
+                            return view! {
+                                <td colspan="3" class="unscored last" title=format!("{scenario}: no clip of this scenario in the split")>"not scored"</td>
+                            }
+                            .into_any();
+                        };
+                        let basis = format!(
+                            "{scenario}: {} ground-truth boxes, {} tracker boxes, {} id switches",
+                            summary.gt_dets, summary.pred_dets, summary.id_switches
+                        );
+                        [("HOTA", "hota", summary.hota), ("MOTA", "mota", summary.mota), ("IDF1", "idf1", summary.idf1)]
+                            .into_iter()
+                            .map(|(label, col, v)| view! {
+                                <td class="num" class:last=col == "idf1" title=format!("{label} · {basis}")
+                                    data-testid="tracking-cell" data-scenario=wire(s) data-metric=col data-value=raw(v)>{metric(v)}</td>
+                            })
+                            .collect_view()
+                            .into_any()
+                    })
+                    .collect_view()
+                    .into_any(),
+            },
+        };
+        view! {
+            <tr data-testid="tracking-row" data-dataset=name.clone()>
+                <td class="method">
+                    <span class="source-name">{source.clone()}</span>
+                    <span class="meta">{name.clone()}</span>
+                </td>
+                {cells}
+            </tr>
+        }
+    }
 }
 
 #[component]

@@ -946,6 +946,51 @@ async fn a_tracked_data_set_shows_tracker_ids_its_ground_truth_boxes_and_the_per
                 (_, None) => anyhow::bail!("the tracked data set's table has no tracking metrics"),
             }
         }
+        // The tracking table below: the tracked data set's HOTA, MOTA and IDF1 per scenario.
+        if let Some(t) = tracking {
+            let row = b
+                .wait_for(&format!(
+                    "[data-testid=tracking-row][data-dataset='{name}']"
+                ))
+                .await?;
+            let mut scored = 0;
+            for (s, summary) in t
+                .scenarios
+                .iter()
+                .filter(|(s, _)| Scenario::BENCHMARK.contains(s))
+            {
+                for (col, want) in [
+                    ("hota", summary.hota),
+                    ("mota", summary.mota),
+                    ("idf1", summary.idf1),
+                ] {
+                    let cell = row
+                        .find(Locator::Css(&format!(
+                            "[data-testid=tracking-cell][data-scenario={}][data-metric={col}]",
+                            s.as_str()
+                        )))
+                        .await?;
+                    let shown = cell.attr("data-value").await?.unwrap_or_default();
+                    ensure!(
+                        shown == want.map(|v| v.to_string()).unwrap_or_default(),
+                        "tracking · {} · {col}: the cell has {shown:?}, the API says {want:?}",
+                        s.as_str()
+                    );
+                    scored += 1;
+                }
+            }
+            ensure!(scored > 0, "no benchmark scenario has tracking metrics");
+        } else {
+            ensure!(
+                b.client
+                    .find_all(Locator::Css(&format!(
+                        "[data-testid=tracking-row][data-dataset='{name}']"
+                    )))
+                    .await?
+                    .is_empty(),
+                "the ground truth has no tracking row"
+            );
+        }
     }
     let rows = b
         .client
