@@ -147,7 +147,7 @@ fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
 
 /// `GET /api/session`.
 #[utoipa::path(get, path = "/api/session", tag = "session",
-    responses((status = 200, body = SessionInfo)))]
+    responses((status = 200, description = "who is asking, in which mode, with the CSRF token", body = SessionInfo)))]
 pub async fn session(
     State(state): State<Arc<AppState>>,
     axum::Extension(caller): axum::Extension<Caller>,
@@ -176,8 +176,9 @@ pub async fn session(
 
 /// `POST /api/login`.
 #[utoipa::path(post, path = "/api/login", tag = "session", request_body = LoginRequest,
-    responses((status = 200, body = SessionInfo), (status = 401, body = causeway_core::api::ErrorBody),
-              (status = 429, body = causeway_core::api::ErrorBody)))]
+    responses((status = 200, description = "logged in; the session cookie is set", body = SessionInfo),
+              (status = 401, description = "wrong user name or password", body = causeway_core::api::ErrorBody),
+              (status = 429, description = "too many failed logins; see Retry-After", body = causeway_core::api::ErrorBody)))]
 pub async fn login(
     State(state): State<Arc<AppState>>,
     ConnectInfo(address): ConnectInfo<SocketAddr>,
@@ -221,7 +222,7 @@ pub async fn login(
 }
 
 /// `POST /api/logout`: ends the session on the server.
-#[utoipa::path(post, path = "/api/logout", tag = "session", responses((status = 204)))]
+#[utoipa::path(post, path = "/api/logout", tag = "session", responses((status = 204, description = "logged out; the session cookie is cleared")))]
 pub async fn logout(
     State(state): State<Arc<AppState>>,
     axum::Extension(caller): axum::Extension<Caller>,

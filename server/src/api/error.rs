@@ -2,6 +2,7 @@
 //! returns `Result<_, ApiError>`; service errors convert with `?`. A 500 tells the client only
 //! that something went wrong and which request id to quote; its cause goes to the log.
 
+use axum::extract::rejection::{PathRejection, QueryRejection};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use causeway_core::api::{ErrorBody, ErrorDetail, ReviewLabel};
@@ -24,6 +25,13 @@ pub enum ApiError {
     PayloadTooLarge(String),
     UnsupportedMediaType,
     NotFound(String),
+    /// The request line's target is longer than this many bytes.
+    UriTooLong(usize),
+    /// The request took longer than this many seconds and was stopped.
+    Timeout(u64),
+    /// Any other error status, from outside the handlers (axum's routing, tower-http): the
+    /// status and a message a person can read.
+    Status(StatusCode, String),
 }
 
 impl From<service::Error> for ApiError {
@@ -35,6 +43,30 @@ impl From<service::Error> for ApiError {
 impl From<anyhow::Error> for ApiError {
     fn from(e: anyhow::Error) -> Self {
         ApiError::Service(service::Error::Internal(e))
+    }
+}
+
+impl From<QueryRejection> for ApiError {
+    fn from(r: QueryRejection) -> Self {
+        rejection("query", r.status(), r.body_text())
+    }
+}
+
+impl From<PathRejection> for ApiError {
+    fn from(r: PathRejection) -> Self {
+        rejection("path", r.status(), r.body_text())
+    }
+}
+
+/// An extractor's rejection: the client's mistake names the part of the request, a server
+/// error (a route whose handler asks for what the route lacks) is internal.
+fn rejection(field: &str, status: StatusCode, text: String) -> ApiError {
+    if status.is_server_error() {
+        ApiError::Service(service::Error::Internal(anyhow::anyhow!(
+            "{field} extractor: {text}"
+        )))
+    } else {
+        ApiError::bad(field, text)
     }
 }
 
@@ -143,6 +175,26 @@ impl IntoResponse for ApiError {
                 "send the body as JSON with Content-Type: application/json".into(),
                 None,
             ),
+            ApiError::UriTooLong(max) => body(
+                StatusCode::URI_TOO_LONG,
+                "uri_too_long",
+                format!("the request target is longer than {max} bytes"),
+                None,
+            ),
+            ApiError::Timeout(seconds) => body(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "timeout",
+                format!("the request took longer than {seconds} s and was stopped; try again"),
+                None,
+            ),
+            ApiError::Status(status, message) => {
+                let code = status
+                    .canonical_reason()
+                    .unwrap_or("error")
+                    .to_ascii_lowercase()
+                    .replace([' ', '-'], "_");
+                body(status, &code, message, None)
+            }
         }
     }
 }

@@ -1,11 +1,13 @@
 //! `ApiJson<T>`: a JSON body extractor whose every failure is our JSON error naming the field
 //! (`risk_objects[0]: invalid type: string "a", expected u32`), instead of axum's plain-text
 //! rejections. Written here because axum's `Json` reports errors as text bodies; the field
-//! path comes from `serde_path_to_error`.
+//! path comes from `serde_path_to_error`. `ApiQuery<T>` and `ApiPath<T>` do the same for the
+//! query string and the path.
 
 use axum::body::Bytes;
-use axum::extract::{FromRequest, Request};
+use axum::extract::{FromRequest, FromRequestParts, Path, Query, Request};
 use axum::http::header;
+use axum::http::request::Parts;
 use serde::de::DeserializeOwned;
 
 use super::error::ApiError;
@@ -54,5 +56,40 @@ where
             ApiError::bad("body", format!("trailing data after the JSON value: {e}"))
         })?;
         Ok(ApiJson(value))
+    }
+}
+
+/// axum's `Query<T>` with its rejection (`?limit=1&limit=2`, `?limit=x`) as our JSON 400.
+#[derive(Debug, Clone)]
+pub struct ApiQuery<T>(pub T);
+
+impl<T, S> FromRequestParts<S> for ApiQuery<T>
+where
+    T: DeserializeOwned,
+    S: Send + Sync,
+{
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, Self::Rejection> {
+        let Query(value) = Query::<T>::from_request_parts(parts, state).await?;
+        Ok(ApiQuery(value))
+    }
+}
+
+/// axum's `Path<T>` with its rejection (a segment that is not UTF-8 once percent-decoded) as
+/// our JSON 400.
+#[derive(Debug, Clone)]
+pub struct ApiPath<T>(pub T);
+
+impl<T, S> FromRequestParts<S> for ApiPath<T>
+where
+    T: DeserializeOwned + Send,
+    S: Send + Sync,
+{
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, Self::Rejection> {
+        let Path(value) = Path::<T>::from_request_parts(parts, state).await?;
+        Ok(ApiPath(value))
     }
 }

@@ -5,7 +5,10 @@
 //! them, in order from the outside: a request id on every request and its response (and in
 //! every log line of it), tracing, a timeout, gzip, the body limit, then [`auth::authenticate`]
 //! (who is asking; CSRF on state-changing requests). Errors are [`error::ApiError`], always
-//! JSON. The OpenAPI document is generated from the handlers' annotations ([`ApiDoc`]).
+//! JSON: extractor rejections convert to it ([`extract`]), and the answers of the layers
+//! themselves (the timeout's 503, a 414 for a target over [`MAX_URI_BYTES`], axum's 405) are
+//! rewritten into it just inside the tracing layer. The OpenAPI document is generated from the
+//! handlers' annotations ([`ApiDoc`]).
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -14,6 +17,7 @@ use std::time::Duration;
 use axum::Router;
 use axum::extract::DefaultBodyLimit;
 use axum::http::{HeaderName, Request, StatusCode, header};
+use axum::middleware::Next;
 use axum::response::{Html, IntoResponse, Response};
 use axum::routing::{get, post, put};
 use tower_http::compression::CompressionLayer;
@@ -149,9 +153,90 @@ async fn api_not_found(uri: axum::http::Uri) -> error::ApiError {
     error::ApiError::NotFound(format!("no API route {}", uri.path()))
 }
 
+/// The longest request target (path and query) accepted; longer ones get a JSON 414 here,
+/// before hyper's own bare 414 at 64 KiB.
+pub const MAX_URI_BYTES: usize = 8 * 1024;
+
+/// The default for how long a request may take before it is answered 503 `timeout`;
+/// `CAUSEWAY_REQUEST_TIMEOUT_SECS` overrides it (the tests use a short one).
+pub const REQUEST_TIMEOUT_SECS: u64 = 60;
+
+fn request_timeout_secs() -> u64 {
+    std::env::var("CAUSEWAY_REQUEST_TIMEOUT_SECS")
+        .ok()
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .filter(|&s| s > 0)
+        .unwrap_or(REQUEST_TIMEOUT_SECS)
+}
+
+async fn refuse_long_uris(request: Request<axum::body::Body>, next: Next) -> Response {
+    let len = request
+        .uri()
+        .path_and_query()
+        .map_or(request.uri().path().len(), |pq| pq.as_str().len());
+    if len > MAX_URI_BYTES {
+        return error::ApiError::UriTooLong(MAX_URI_BYTES).into_response();
+    }
+    next.run(request).await
+}
+
+/// Gives every error answer that is not already JSON (the timeout's bare 503, axum's 405 and
+/// plain-text rejections) the one error shape, keeping the headers that say what to do next.
+async fn json_errors(timeout_secs: u64, response: Response) -> Response {
+    let status = response.status();
+    if !(status.is_client_error() || status.is_server_error()) {
+        return response;
+    }
+    let content_type = response
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .map(|v| {
+            v.split(';')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_ascii_lowercase()
+        });
+    if content_type.as_deref() == Some("application/json") {
+        return response;
+    }
+    let (parts, body) = response.into_parts();
+    let error = if status == StatusCode::SERVICE_UNAVAILABLE && content_type.is_none() {
+        // Only the timeout layer answers 503 without a body (a busy engine answers JSON).
+        error::ApiError::Timeout(timeout_secs)
+    } else {
+        let plain = content_type.as_deref() == Some("text/plain")
+            && !parts.headers.contains_key(header::CONTENT_ENCODING);
+        let text = if plain {
+            axum::body::to_bytes(body, 4096)
+                .await
+                .ok()
+                .and_then(|b| String::from_utf8(b.to_vec()).ok())
+                .map(|t| t.trim().to_owned())
+                .filter(|t| !t.is_empty())
+        } else {
+            None
+        };
+        let message = text.unwrap_or_else(|| match status {
+            StatusCode::METHOD_NOT_ALLOWED => "this route does not take that method".to_owned(),
+            _ => status.canonical_reason().unwrap_or("error").to_owned(),
+        });
+        error::ApiError::Status(status, message)
+    };
+    let mut out = error.into_response();
+    for name in [header::ALLOW, header::RETRY_AFTER, header::WWW_AUTHENTICATE] {
+        if let Some(v) = parts.headers.get(&name) {
+            out.headers_mut().insert(name, v.clone());
+        }
+    }
+    out
+}
+
 /// The whole application.
 pub fn router(state: Arc<AppState>) -> Router {
     let request_id = HeaderName::from_static("x-request-id");
+    let timeout_secs = request_timeout_secs();
     let api = Router::new()
         .route("/session", get(auth::session))
         .route("/login", post(auth::login))
@@ -183,8 +268,12 @@ pub fn router(state: Arc<AppState>) -> Router {
         .layer(CompressionLayer::new())
         .layer(TimeoutLayer::with_status_code(
             StatusCode::SERVICE_UNAVAILABLE,
-            Duration::from_secs(60),
+            Duration::from_secs(timeout_secs),
         ))
+        .layer(axum::middleware::map_response(move |r: Response| {
+            json_errors(timeout_secs, r)
+        }))
+        .layer(axum::middleware::from_fn(refuse_long_uris))
         .layer(
             TraceLayer::new_for_http()
                 // Internal errors are logged with their cause where they happen; a 503 Busy is

@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use axum::body::Body;
-use axum::extract::{Path, Query, State};
+use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use axum::{Extension, Json};
@@ -19,7 +19,7 @@ use serde::Deserialize;
 use super::AppState;
 use super::auth::Caller;
 use super::error::{ApiError, ApiResult};
-use super::extract::ApiJson;
+use super::extract::{ApiJson, ApiPath, ApiQuery};
 use crate::db;
 use crate::service::clips::{ClipQuery, parse_operator};
 use crate::service::labels::ExportFormat;
@@ -45,7 +45,7 @@ impl ModelQuery {
 }
 
 #[utoipa::path(get, path = "/api/datasets", tag = "catalogue",
-    responses((status = 200, body = Vec<DatasetInfo>)))]
+    responses((status = 200, description = "the imported data sets with their clip counts per split", body = Vec<DatasetInfo>)))]
 pub async fn datasets(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
@@ -81,7 +81,7 @@ pub async fn datasets(
 }
 
 #[utoipa::path(get, path = "/api/models", tag = "catalogue",
-    responses((status = 200, body = Vec<ModelInfo>)))]
+    responses((status = 200, description = "the registered models, served ones first", body = Vec<ModelInfo>)))]
 pub async fn models(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
@@ -155,23 +155,26 @@ pub async fn models(
 }
 
 #[utoipa::path(get, path = "/api/clips", tag = "clips", params(ClipQuery),
-    responses((status = 200, body = ClipList), (status = 400, body = ErrorBody)))]
+    responses((status = 200, description = "one page of the clips that match, with counts and facets", body = ClipList),
+              (status = 400, description = "a filter or the query string is malformed", body = ErrorBody)))]
 pub async fn list_clips(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
-    Query(query): Query<ClipQuery>,
+    ApiQuery(query): ApiQuery<ClipQuery>,
 ) -> ApiResult<Json<ClipList>> {
     caller.require(Role::Viewer)?;
     Ok(Json(state.service.list_clips(&query).await?))
 }
 
 #[utoipa::path(get, path = "/api/clips/{id}", tag = "clips", params(("id" = i64, Path), ModelQuery),
-    responses((status = 200, body = ClipDetail), (status = 404, body = ErrorBody)))]
+    responses((status = 200, description = "the clip with its tracks and scores", body = ClipDetail),
+              (status = 400, description = "the path or query string is malformed", body = ErrorBody),
+              (status = 404, description = "no such clip", body = ErrorBody)))]
 pub async fn clip(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
-    Path(id): Path<String>,
-    Query(q): Query<ModelQuery>,
+    ApiPath(id): ApiPath<String>,
+    ApiQuery(q): ApiQuery<ModelQuery>,
 ) -> ApiResult<Json<ClipDetail>> {
     caller.require(Role::Viewer)?;
     let key = clip_key(&id)?;
@@ -184,11 +187,14 @@ pub async fn clip(
 
 #[utoipa::path(get, path = "/api/clips/{id}/frames/{n}", tag = "clips",
     params(("id" = i64, Path), ("n" = u32, Path)),
-    responses((status = 200, content_type = "image/jpeg"), (status = 304), (status = 404, body = ErrorBody)))]
+    responses((status = 200, description = "the frame's image (JPEG or PNG)", content_type = "image/jpeg"),
+              (status = 304, description = "not modified since the ETag sent in If-None-Match"),
+              (status = 400, description = "the path is malformed", body = ErrorBody),
+              (status = 404, description = "no such clip or frame", body = ErrorBody)))]
 pub async fn frame(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
-    Path((id, n)): Path<(String, String)>,
+    ApiPath((id, n)): ApiPath<(String, String)>,
     headers: HeaderMap,
 ) -> ApiResult<Response> {
     caller.require(Role::Viewer)?;
@@ -243,12 +249,13 @@ pub async fn frame(
 
 #[utoipa::path(post, path = "/api/clips/{id}/interventions", tag = "what-if",
     params(("id" = i64, Path)), request_body = InterventionRequest,
-    responses((status = 200, body = InterventionResponse), (status = 400, body = ErrorBody),
+    responses((status = 200, description = "the scores with the chosen objects removed", body = InterventionResponse),
+              (status = 400, description = "a field of the request is wrong; the message names it", body = ErrorBody),
               (status = 503, body = ErrorBody, description = "the engine queue is full; see Retry-After")))]
 pub async fn intervene(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
-    Path(id): Path<String>,
+    ApiPath(id): ApiPath<String>,
     ApiJson(body): ApiJson<InterventionRequest>,
 ) -> ApiResult<Json<InterventionResponse>> {
     caller.require(Role::Reviewer)?;
@@ -258,12 +265,13 @@ pub async fn intervene(
 
 #[utoipa::path(get, path = "/api/clips/{id}/timeline", tag = "what-if",
     params(("id" = i64, Path), ModelQuery),
-    responses((status = 200, body = Timeline), (status = 503, body = ErrorBody)))]
+    responses((status = 200, description = "the per-frame scores of the clip", body = Timeline),
+              (status = 503, description = "the engine queue is full; see Retry-After", body = ErrorBody)))]
 pub async fn timeline(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
-    Path(id): Path<String>,
-    Query(q): Query<ModelQuery>,
+    ApiPath(id): ApiPath<String>,
+    ApiQuery(q): ApiQuery<ModelQuery>,
 ) -> ApiResult<Json<Timeline>> {
     caller.require(Role::Viewer)?;
     let key = clip_key(&id)?;
@@ -277,12 +285,13 @@ pub async fn timeline(
 
 #[utoipa::path(put, path = "/api/clips/{id}/label", tag = "labels",
     params(("id" = i64, Path)), request_body = LabelUpdate,
-    responses((status = 200, body = LabelSaved), (status = 400, body = ErrorBody),
+    responses((status = 200, description = "the label as saved, with its new version", body = LabelSaved),
+              (status = 400, description = "a field of the label is wrong; the message names it", body = ErrorBody),
               (status = 409, body = ErrorBody, description = "stale version; `current` holds the label as it is")))]
 pub async fn put_label(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
-    Path(id): Path<String>,
+    ApiPath(id): ApiPath<String>,
     ApiJson(body): ApiJson<LabelUpdate>,
 ) -> ApiResult<Json<LabelSaved>> {
     let reviewer = caller.require(Role::Reviewer)?.to_owned();
@@ -291,11 +300,12 @@ pub async fn put_label(
 }
 
 #[utoipa::path(get, path = "/api/clips/{id}/label/history", tag = "labels",
-    params(("id" = i64, Path)), responses((status = 200, body = Vec<LabelChange>)))]
+    params(("id" = i64, Path)),
+    responses((status = 200, description = "every change of the clip's label, oldest first", body = Vec<LabelChange>)))]
 pub async fn label_history(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
-    Path(id): Path<String>,
+    ApiPath(id): ApiPath<String>,
 ) -> ApiResult<Json<Vec<LabelChange>>> {
     caller.require(Role::Viewer)?;
     let key = clip_key(&id)?;
@@ -304,11 +314,14 @@ pub async fn label_history(
 
 #[utoipa::path(post, path = "/api/clips/{id}/label/undo", tag = "labels",
     params(("id" = i64, Path)), request_body = UndoRequest,
-    responses((status = 200, body = LabelSaved), (status = 409, body = ErrorBody)))]
+    responses((status = 200, description = "the label before the last change, saved as a new version", body = LabelSaved),
+              (status = 400, description = "the version is the clip's first label: nothing before it to restore", body = ErrorBody),
+              (status = 404, description = "no such clip, or the clip has no label to undo", body = ErrorBody),
+              (status = 409, description = "stale version; `current` holds the label as it is", body = ErrorBody)))]
 pub async fn undo_label(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
-    Path(id): Path<String>,
+    ApiPath(id): ApiPath<String>,
     ApiJson(body): ApiJson<UndoRequest>,
 ) -> ApiResult<Json<LabelSaved>> {
     let reviewer = caller.require(Role::Reviewer)?.to_owned();
@@ -331,11 +344,12 @@ pub struct MetricsQuery {
 }
 
 #[utoipa::path(get, path = "/api/metrics", tag = "metrics", params(MetricsQuery),
-    responses((status = 200, body = MetricsResponse), (status = 400, body = ErrorBody)))]
+    responses((status = 200, description = "the metrics table of the split", body = MetricsResponse),
+              (status = 400, description = "a query parameter is wrong; the message names it", body = ErrorBody)))]
 pub async fn metrics(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
-    Query(q): Query<MetricsQuery>,
+    ApiQuery(q): ApiQuery<MetricsQuery>,
 ) -> ApiResult<Json<MetricsResponse>> {
     caller.require(Role::Viewer)?;
     let split = match q.split.as_deref().filter(|s| !s.is_empty()) {
@@ -359,11 +373,11 @@ pub struct ExportQuery {
 }
 
 #[utoipa::path(get, path = "/api/export", tag = "labels", params(ExportQuery),
-    responses((status = 200, description = "the labels in the chosen layout"), (status = 400, body = ErrorBody)))]
+    responses((status = 200, description = "the labels in the chosen layout"), (status = 400, description = "an unknown format or reviewed_only value", body = ErrorBody)))]
 pub async fn export(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
-    Query(q): Query<ExportQuery>,
+    ApiQuery(q): ApiQuery<ExportQuery>,
 ) -> ApiResult<Response> {
     caller.require(Role::Viewer)?;
     let format_text = q.format.as_deref().unwrap_or("json");
@@ -407,7 +421,7 @@ pub struct NewUser {
     pub password: String,
 }
 
-#[utoipa::path(get, path = "/api/users", tag = "users", responses((status = 200, body = Vec<UserInfo>)))]
+#[utoipa::path(get, path = "/api/users", tag = "users", responses((status = 200, description = "the accounts", body = Vec<UserInfo>)))]
 pub async fn list_users(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
@@ -419,7 +433,8 @@ pub async fn list_users(
 }
 
 #[utoipa::path(post, path = "/api/users", tag = "users", request_body = NewUser,
-    responses((status = 201), (status = 400, body = ErrorBody)))]
+    responses((status = 201, description = "the account was created"),
+              (status = 400, description = "the name is taken or a field is wrong", body = ErrorBody)))]
 pub async fn add_user(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
@@ -438,11 +453,12 @@ pub async fn add_user(
 }
 
 #[utoipa::path(delete, path = "/api/users/{name}", tag = "users", params(("name" = String, Path)),
-    responses((status = 204), (status = 404, body = ErrorBody)))]
+    responses((status = 204, description = "the account was removed"),
+              (status = 404, description = "no such account", body = ErrorBody)))]
 pub async fn remove_user(
     State(state): State<Arc<AppState>>,
     Extension(caller): Extension<Caller>,
-    Path(name): Path<String>,
+    ApiPath(name): ApiPath<String>,
 ) -> ApiResult<StatusCode> {
     let me = caller.require(Role::Admin)?;
     if me == name {

@@ -72,6 +72,20 @@ impl Service {
                 format!("longer than {MAX_COMMENT_CHARS} characters"),
             ));
         }
+        if let Some((at, c)) = update
+            .comment
+            .chars()
+            .enumerate()
+            .find(|&(_, c)| c.is_control() && c != '\n' && c != '\t')
+        {
+            return Err(Error::bad(
+                "comment",
+                format!(
+                    "character {at} is the control character U+{:04X}; only newline and tab are allowed",
+                    u32::from(c)
+                ),
+            ));
+        }
         let state = LabelState {
             risk_objects: update.risk_objects.clone(),
             cause: update.cause,
@@ -102,6 +116,11 @@ impl Service {
         match db::reviews::undo(self.db().pool(), &dataset.name, &clip.id, version, reviewer)
             .await?
         {
+            // Labels are never deleted, so a conflict with no label means there never was one.
+            Saved::Conflict(None) => Err(Error::NotFound(format!(
+                "clip {} has no label yet: there is nothing to undo",
+                clip.id
+            ))),
             Saved::NothingToUndo(_) => Err(Error::bad(
                 "version",
                 format!(

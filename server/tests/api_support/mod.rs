@@ -99,6 +99,11 @@ pub struct Server {
 impl Server {
     /// Starts a server on the store with the reference model; `extra` adds arguments.
     pub fn start(store: &Store, extra: &[&str]) -> Self {
+        Self::start_with_env(store, extra, &[])
+    }
+
+    /// As [`Server::start`], with these environment variables set for the server.
+    pub fn start_with_env(store: &Store, extra: &[&str], env: &[(&str, &str)]) -> Self {
         let mut child = Command::new(env!("CARGO_BIN_EXE_causeway"))
             .arg("serve")
             .arg("--db")
@@ -109,6 +114,7 @@ impl Server {
             .arg(store.dir.path().join("no-frontend"))
             .args(extra)
             .env("RUST_LOG", "warn")
+            .envs(env.iter().copied())
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .spawn()
@@ -241,6 +247,61 @@ impl Server {
             .and_then(|i| i["id"].as_i64())
             .unwrap_or_else(|| panic!("clip {clip} is not listed"))
     }
+}
+
+/// Sends `head` (a request line and headers, without the blank line that ends them) then
+/// `body` over a plain TCP connection, leaves the connection open, and reads one response:
+/// (status, lower-cased headers, body). For requests reqwest will not send, such as a body
+/// that stops short of its Content-Length.
+pub fn raw_request(base: &str, head: &str, body: &[u8]) -> (u16, Vec<(String, String)>, String) {
+    use std::io::Read as _;
+    let addr = base.trim_start_matches("http://");
+    let mut stream = std::net::TcpStream::connect(addr).expect("connect");
+    stream
+        .set_read_timeout(Some(Duration::from_secs(30)))
+        .expect("a read timeout");
+    let mut request = format!("{head}\r\n\r\n").into_bytes();
+    request.extend_from_slice(body);
+    stream.write_all(&request).expect("send the request");
+    let mut buf = Vec::new();
+    let mut chunk = [0u8; 4096];
+    let text = loop {
+        let n = stream.read(&mut chunk).expect("a response within 30 s");
+        buf.extend_from_slice(&chunk[..n]);
+        let text = String::from_utf8_lossy(&buf).into_owned();
+        if let Some(end) = text.find("\r\n\r\n") {
+            let length = text[..end]
+                .lines()
+                .find_map(|l| {
+                    let (k, v) = l.split_once(':')?;
+                    if k.eq_ignore_ascii_case("content-length") {
+                        v.trim().parse::<usize>().ok()
+                    } else {
+                        None
+                    }
+                })
+                .unwrap_or(0);
+            if buf.len() >= end + 4 + length || n == 0 {
+                break text;
+            }
+        }
+        assert!(
+            n > 0,
+            "the connection closed before a whole response: {text:?}"
+        );
+    };
+    let (head, body) = text.split_once("\r\n\r\n").expect("a response head");
+    let mut lines = head.lines();
+    let status = lines
+        .next()
+        .and_then(|l| l.split(' ').nth(1))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("a status line: {head:?}"));
+    let headers = lines
+        .filter_map(|l| l.split_once(':'))
+        .map(|(k, v)| (k.trim().to_ascii_lowercase(), v.trim().to_owned()))
+        .collect();
+    (status, headers, body.to_owned())
 }
 
 /// Asserts an error response: status and stable code.
