@@ -286,9 +286,12 @@ async fn a_state_changing_request_without_the_csrf_token_is_refused() {
     let (_store, server, s) = local().await;
     let id = server.clip_id(&s, "clip-a").await;
     let body = json!({"risk_objects": [1], "cause": "object", "version": 0});
+    // From the server's own origin (a foreign one is refused before the token is looked at:
+    // server/tests/api_rebinding.rs), so what is refused here is the missing or wrong token.
     let r = server
         .http
         .put(server.url(&format!("/api/clips/{id}/label")))
+        .header("origin", &server.base)
         .json(&body)
         .send()
         .await
@@ -297,6 +300,7 @@ async fn a_state_changing_request_without_the_csrf_token_is_refused() {
     let r = server
         .http
         .put(server.url(&format!("/api/clips/{id}/label")))
+        .header("origin", &server.base)
         .header("x-csrf-token", "0".repeat(64))
         .json(&body)
         .send()

@@ -39,8 +39,9 @@ async fn acknowledged_label_writes_survive_a_hundred_kills() {
         let current = server.get_json(&session, &format!("/api/clips/{id}")).await;
         let mut version = current["label"]["version"].as_u64().unwrap_or(0);
         let writer = {
-            let (http, url, session, acked) = (
+            let (http, origin, url, session, acked) = (
                 server.http.clone(),
+                server.base.clone(),
                 server.url(&format!("/api/clips/{id}/label")),
                 session.clone(),
                 acked.clone(),
@@ -50,6 +51,7 @@ async fn acknowledged_label_writes_survive_a_hundred_kills() {
                     let track = (version % 3) + 1;
                     let sent = http
                         .request(Method::PUT, &url)
+                        .header("origin", &origin)
                         .header("x-csrf-token", &session.csrf)
                         .json(&json!({"risk_objects": [track], "cause": "object", "version": version}))
                         .send()

@@ -88,9 +88,11 @@ async fn a_request_that_runs_past_the_timeout_is_a_json_503() {
     let id = server.clip_id(&s, "clip-a").await;
     // A body that stops short of its Content-Length keeps the handler waiting past 1 s.
     let head = format!(
-        "PUT /api/clips/{id}/label HTTP/1.1\r\nHost: localhost\r\n\
+        "PUT /api/clips/{id}/label HTTP/1.1\r\nHost: {host}\r\nOrigin: {}\r\n\
          Content-Type: application/json\r\nX-CSRF-Token: {}\r\nContent-Length: 100",
-        s.csrf
+        server.base,
+        s.csrf,
+        host = server.base.trim_start_matches("http://"),
     );
     let started = std::time::Instant::now();
     let (status, headers, body) = raw_request(&server.base, &head, b"{\"risk_objects\": [");

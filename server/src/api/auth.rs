@@ -35,9 +35,12 @@ pub const LOCKOUT_MINUTES: u32 = 15;
 
 #[derive(Debug, Clone)]
 pub enum AuthMode {
-    /// The single local user; the CSRF token of this server run.
+    /// The single local user; the CSRF token of this server run, and the `Host` values that
+    /// name the bound loopback address (`127.0.0.1:PORT`, `localhost:PORT`, …): any other
+    /// Host is a DNS-rebinding page talking to this port under its own name.
     Local {
         csrf_token: String,
+        hosts: Vec<String>,
     },
     Accounts,
 }
@@ -99,12 +102,17 @@ pub async fn authenticate(
     next: Next,
 ) -> Response {
     let caller = match &state.auth {
-        AuthMode::Local { csrf_token } => Caller::User {
-            name: "local".into(),
-            role: Role::Reviewer,
-            csrf_token: csrf_token.clone(),
-            session: None,
-        },
+        AuthMode::Local { csrf_token, hosts } => {
+            if let Err(refusal) = check_local_origin(request.headers(), request.method(), hosts) {
+                return refusal.into_response();
+            }
+            Caller::User {
+                name: "local".into(),
+                role: Role::Reviewer,
+                csrf_token: csrf_token.clone(),
+                session: None,
+            }
+        }
         AuthMode::Accounts => match cookie(request.headers(), SESSION_COOKIE) {
             None => Caller::Anonymous,
             Some(token) => match users::session_user(state.service.db().pool(), &token).await {
@@ -138,6 +146,86 @@ pub async fn authenticate(
     }
     request.extensions_mut().insert(caller);
     next.run(request).await
+}
+
+/// The `Host` values under which a server bound to `address` (a loopback address) may be
+/// reached: the address itself and, for the usual loopback, `localhost`, with the port.
+pub fn local_hosts(address: std::net::SocketAddr) -> Vec<String> {
+    let port = address.port();
+    let mut hosts = vec![match address {
+        std::net::SocketAddr::V4(a) => format!("{}:{port}", a.ip()),
+        std::net::SocketAddr::V6(a) => format!("[{}]:{port}", a.ip()),
+    }];
+    if address.ip().is_loopback() {
+        hosts.push(format!("localhost:{port}"));
+    }
+    hosts
+}
+
+/// Local mode's defence against DNS rebinding and cross-site writes: the `Host` must name the
+/// bound loopback address, and a state-changing request must come from this server's own
+/// origin (`Origin`, else `Referer`), which every browser sends on a cross-site or rebound
+/// page's POST or PUT and cannot be forged by the page.
+fn check_local_origin(
+    headers: &axum::http::HeaderMap,
+    method: &Method,
+    hosts: &[String],
+) -> Result<(), ApiError> {
+    let host = headers
+        .get(axum::http::header::HOST)
+        .and_then(|v| v.to_str().ok())
+        .map(str::to_ascii_lowercase);
+    let named = |h: &str| hosts.iter().any(|allowed| allowed.eq_ignore_ascii_case(h));
+    match host.as_deref() {
+        Some(h) if named(h) => {}
+        Some(h) => {
+            return Err(ApiError::Forbidden(format!(
+                "this local server answers only to {}; the request named host {h:?} (a page \
+                 on another site reaching it through DNS rebinding is refused)",
+                hosts.join(", ")
+            )));
+        }
+        None => {
+            return Err(ApiError::Forbidden(
+                "the request names no Host; this local server answers only requests to its own address"
+                    .into(),
+            ));
+        }
+    }
+    if matches!(*method, Method::GET | Method::HEAD | Method::OPTIONS) {
+        return Ok(());
+    }
+    let origin = headers
+        .get(axum::http::header::ORIGIN)
+        .and_then(|v| v.to_str().ok())
+        .map(str::to_owned)
+        .or_else(|| {
+            let referer = headers
+                .get(axum::http::header::REFERER)
+                .and_then(|v| v.to_str().ok())?;
+            let rest = referer.strip_prefix("http://")?;
+            Some(format!("http://{}", rest.split('/').next().unwrap_or("")))
+        });
+    let own = origin
+        .as_deref()
+        .and_then(|o| o.strip_prefix("http://"))
+        .is_some_and(named);
+    if own {
+        Ok(())
+    } else {
+        Err(ApiError::Forbidden(format!(
+            "a change to this local server must come from its own page ({}); this request's \
+             origin is {}",
+            hosts
+                .iter()
+                .map(|h| format!("http://{h}"))
+                .collect::<Vec<_>>()
+                .join(" or "),
+            origin
+                .as_deref()
+                .unwrap_or("not given (no Origin or Referer)")
+        )))
+    }
 }
 
 /// Compares secrets without an early exit on the first differing byte.

@@ -82,9 +82,10 @@ pub async fn serve(args: Args) -> anyhow::Result<()> {
 
     let users = db::users::count_users(db.pool()).await?;
     let loopback = args.bind.ip().is_loopback();
-    let auth = if loopback && users == 0 {
+    let mut auth = if loopback && users == 0 {
         AuthMode::Local {
             csrf_token: db::users::random_token(),
+            hosts: Vec::new(),
         }
     } else {
         if !loopback && db::users::count_admins(db.pool()).await? == 0 {
@@ -126,16 +127,20 @@ pub async fn serve(args: Args) -> anyhow::Result<()> {
     let service = Arc::new(Service::new(db, served, args.threshold).await?);
 
     let static_dir = args.static_dir.clone().or_else(paths::default_frontend_dir);
+    let listener = tokio::net::TcpListener::bind(args.bind)
+        .await
+        .with_context(|| format!("cannot listen on {}", args.bind))?;
+    let address = listener.local_addr().context("no local address")?;
+    // Local mode answers only requests that name this loopback address (see `auth`).
+    if let AuthMode::Local { hosts, .. } = &mut auth {
+        *hosts = api::auth::local_hosts(address);
+    }
     let state = Arc::new(AppState {
         service: service.clone(),
         auth: auth.clone(),
         static_dir: static_dir.clone(),
     });
     let app = api::router(state);
-    let listener = tokio::net::TcpListener::bind(args.bind)
-        .await
-        .with_context(|| format!("cannot listen on {}", args.bind))?;
-    let address = listener.local_addr().context("no local address")?;
     tracing::info!(
         db = %db_path.display(),
         models = %models.iter().map(|m| m.display().to_string()).collect::<Vec<_>>().join(", "),

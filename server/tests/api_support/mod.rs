@@ -206,7 +206,8 @@ impl Server {
         }
     }
 
-    /// A request with the session's cookie and CSRF token.
+    /// A request with the session's cookie and CSRF token, from the server's own page (its
+    /// `Origin`, as a browser sends it on a POST or PUT).
     pub fn request(
         &self,
         session: &Session,
@@ -216,6 +217,7 @@ impl Server {
         let mut r = self
             .http
             .request(method, self.url(path))
+            .header("origin", &self.base)
             .header("x-csrf-token", &session.csrf);
         if let Some(c) = &session.cookie {
             r = r.header("cookie", c);
