@@ -66,17 +66,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if engine.model().has_attention() {
         bail!("bench measures the intervention operators; the attention variant has none");
     }
-    let manifest =
-        io::read_manifest(&root).with_context(|| format!("data set {}", root.display()))?;
-    let ids: Vec<_> = manifest
-        .splits
-        .test
-        .iter()
-        .chain(&manifest.splits.val)
-        .chain(&manifest.splits.train)
-        .take(args.clips.max(1))
-        .cloned()
-        .collect();
+    let (manifest, ids) = chosen_clips(&root, args.clips)?;
     let mut clips = Vec::new();
     for id in &ids {
         let clip = io::read_clip(&root, id)?;
@@ -281,6 +271,26 @@ fn graph_costs(engine: &mut Engine) -> anyhow::Result<(f64, f64)> {
     Ok((encoder_ms, decoder_ms))
 }
 
+/// The data set's manifest and its first `clips` clip ids, test split first, then val, then
+/// train (what both benches run on).
+fn chosen_clips(
+    root: &std::path::Path,
+    clips: usize,
+) -> anyhow::Result<(causeway_core::DatasetManifest, Vec<causeway_core::ClipId>)> {
+    let manifest =
+        io::read_manifest(root).with_context(|| format!("data set {}", root.display()))?;
+    let ids = manifest
+        .splits
+        .test
+        .iter()
+        .chain(&manifest.splits.val)
+        .chain(&manifest.splits.train)
+        .take(clips.max(1))
+        .cloned()
+        .collect();
+    Ok((manifest, ids))
+}
+
 /// `--perception`: detector + tracker frames/s on real frames (see the module doc).
 fn perception(args: &Args) -> anyhow::Result<()> {
     use crate::engine::detector::{Detector, DetectorConfig};
@@ -300,17 +310,7 @@ fn perception(args: &Args) -> anyhow::Result<()> {
         ..DetectorConfig::default()
     };
     let mut detector = Detector::load(&runtime, &detector_path, config)?;
-    let manifest =
-        io::read_manifest(&root).with_context(|| format!("data set {}", root.display()))?;
-    let ids: Vec<_> = manifest
-        .splits
-        .test
-        .iter()
-        .chain(&manifest.splits.val)
-        .chain(&manifest.splits.train)
-        .take(args.clips.max(1))
-        .cloned()
-        .collect();
+    let (manifest, ids) = chosen_clips(&root, args.clips)?;
     let mut paths_by_clip = Vec::new();
     for id in &ids {
         let clip = io::read_clip(&root, id)?;
