@@ -314,6 +314,10 @@ fn evaluate_scores_tracked_boxes_by_iou_and_reports_tracking_side_by_side() {
             .collect::<Vec<_>>()
     };
     assert!(
+        !largest(&tables[0]).is_empty(),
+        "the split has scored samples"
+    );
+    assert!(
         largest(&tables[0]).iter().all(|(a, b)| a == b),
         "{:?}",
         largest(&tables[0])

@@ -129,17 +129,11 @@ pub fn track_dataset(
 ) -> anyhow::Result<Summary> {
     let report = super::validate::validate(input, false);
     if !report.is_ok() {
-        let first: Vec<String> = report
-            .problems
-            .iter()
-            .take(5)
-            .map(|p| p.to_string())
-            .collect();
         bail!(
             "{} does not satisfy the dataset contract ({}); nothing was written:\n{}",
             input.display(),
             report.summary(),
-            first.join("\n")
+            first_problems(&report, "\n")
         );
     }
     check_out_dir(out)?;
@@ -150,16 +144,10 @@ pub fn track_dataset(
     let finish = result.and_then(|mut summary| {
         let report = super::validate::validate(&staging, false);
         if !report.is_ok() {
-            let first: Vec<String> = report
-                .problems
-                .iter()
-                .take(5)
-                .map(|p| p.to_string())
-                .collect();
             bail!(
                 "the tracked data set failed its own validation ({}), a bug: {}",
                 report.summary(),
-                first.join("; ")
+                first_problems(&report, "; ")
             );
         }
         if out.exists() {
@@ -176,6 +164,17 @@ pub fn track_dataset(
         let _ = std::fs::remove_dir_all(&staging);
     }
     finish
+}
+
+/// The first few problems of a validation report, joined by `separator`.
+fn first_problems(report: &causeway_core::validate::Report, separator: &str) -> String {
+    let first: Vec<String> = report
+        .problems
+        .iter()
+        .take(5)
+        .map(ToString::to_string)
+        .collect();
+    first.join(separator)
 }
 
 /// `--out` may be missing or an empty directory; anything else would mix two data sets.

@@ -159,27 +159,29 @@ pub fn disagrees(clip: &Clip, label: &ReviewLabel) -> bool {
 
 /// The tracks a clip's effective ground truth names: a reviewer labels the tracks the explorer
 /// shows (`tracks`); the data set's risk set names its label tracks (`Clip::label_tracks`).
-pub fn truth_tracks<'c>(clip: &'c Clip, label: Option<&ReviewLabel>) -> &'c [Track] {
+fn truth_tracks<'c>(clip: &'c Clip, label: Option<&ReviewLabel>) -> &'c [Track] {
     match label {
         Some(_) => &clip.tracks,
         None => clip.label_tracks(),
     }
 }
 
-/// Is `predicted` a ground-truth risk object at `frame`, by identity (when both name the same
-/// tracks) or box IoU above `iou_at`?
+/// Is `predicted` a ground-truth risk object at `frame`, by identity (when the truth names the
+/// shown tracks: a reviewer's label, or a clip whose tracks are its labels') or box IoU above
+/// `iou_at`?
 fn matches_truth(
     clip: &Clip,
     frame: u32,
     predicted: TrackId,
     truth: &[TrackId],
-    truth_tracks: &[Track],
+    label: Option<&ReviewLabel>,
     iou_at: f32,
 ) -> bool {
-    let same_space = std::ptr::eq(truth_tracks, clip.tracks.as_slice());
+    let same_space = label.is_some() || clip.tracks_are_labelled();
     if same_space && truth.contains(&predicted) {
         return true;
     }
+    let truth_tracks = truth_tracks(clip, label);
     let box_in = |tracks: &[Track], t: TrackId| {
         tracks
             .iter()
@@ -221,11 +223,7 @@ pub fn judge(
         (true, None) => Verdict::Correct,
         (true, Some(_)) => Verdict::Wrong,
         (false, None) => Verdict::Abstained,
-        (false, Some(p))
-            if matches_truth(clip, frame, p, truth, truth_tracks(clip, label), iou_at) =>
-        {
-            Verdict::Correct
-        }
+        (false, Some(p)) if matches_truth(clip, frame, p, truth, label, iou_at) => Verdict::Correct,
         (false, Some(_)) => Verdict::Wrong,
     };
     let mut buckets = Vec::new();
@@ -737,5 +735,98 @@ fn api_text<T: serde::Serialize>(value: &T) -> String {
         Ok(serde_json::Value::String(s)) => s,
         Ok(other) => other.to_string(),
         Err(_) => String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use causeway_core::{
+        Behaviour, Category, EgoState, Frame, FrameRange, GroundTruthTracks, TrackBox,
+    };
+
+    use super::*;
+
+    fn track(id: u32, bbox: [f32; 4]) -> Track {
+        Track {
+            id: TrackId(id),
+            category: Category::Vehicle,
+            boxes: (0..3)
+                .map(|frame| TrackBox {
+                    frame,
+                    bbox,
+                    visibility: 1.0,
+                    score: None,
+                })
+                .collect(),
+        }
+    }
+
+    /// A tracked clip: the ground truth's risk track 1 sits at [10,10,30,30]; the tracker's
+    /// track 1 (same number, another object) is far away, its track 2 covers the risk box.
+    fn tracked_clip() -> Clip {
+        Clip {
+            id: ClipId::parse("tracked").expect("clip id"),
+            scenario: Scenario::CrossingVehicle,
+            cause: Cause::Object,
+            labelled_window: Some(FrameRange { start: 0, end: 2 }),
+            risk_objects: vec![TrackId(1)],
+            frames: (0..3)
+                .map(|index| Frame {
+                    index,
+                    timestamp_s: f64::from(index) / 3.0,
+                    image: format!("frames/{index:06}.jpg"),
+                    ego: EgoState {
+                        speed_mps: 0.0,
+                        yaw_rate_rps: 0.0,
+                        x_m: 0.0,
+                        y_m: 0.0,
+                        heading_rad: 0.0,
+                    },
+                    behaviour: Behaviour::Stop,
+                    bev: Vec::new(),
+                })
+                .collect(),
+            tracks: vec![
+                track(1, [200.0, 10.0, 220.0, 30.0]),
+                track(2, [11.0, 10.0, 31.0, 30.0]),
+            ],
+            counterfactuals: Vec::new(),
+            ground_truth: Some(GroundTruthTracks {
+                tracks: vec![track(1, [10.0, 10.0, 30.0, 30.0])],
+            }),
+        }
+    }
+
+    fn predicting(track: u32) -> WindowResult {
+        WindowResult {
+            clip: ClipId::parse("tracked").expect("clip id"),
+            window: WindowRef {
+                end_frame: 2,
+                len: 3,
+            },
+            factual_p_go: Some(0.1),
+            scores: vec![
+                TrackScore {
+                    track: TrackId(1),
+                    p_go_removed: if track == 1 { 0.9 } else { 0.2 },
+                },
+                TrackScore {
+                    track: TrackId(2),
+                    p_go_removed: if track == 2 { 0.9 } else { 0.2 },
+                },
+            ],
+            predicted: Some(TrackId(track)),
+        }
+    }
+
+    #[test]
+    fn on_a_tracked_clip_the_verdict_compares_boxes_never_ids() {
+        let clip = tracked_clip();
+        let truth = effective_risk(&clip, None);
+        let same_number = judge(&clip, &predicting(1), &truth, None, 0.5, 0.5);
+        assert_eq!(same_number.verdict, Verdict::Wrong);
+        let covering = judge(&clip, &predicting(2), &truth, None, 0.5, 0.5);
+        assert_eq!(covering.verdict, Verdict::Correct);
+        assert_eq!(shown_risk_tracks(&clip), vec![TrackId(2)]);
     }
 }
