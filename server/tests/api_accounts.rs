@@ -211,7 +211,9 @@ fn a_server_beyond_loopback_without_an_admin_refuses_to_start() {
         .arg("serve")
         .arg("--db")
         .arg(store.db())
-        .args(["--bind", "0.0.0.0:0"])
+        // Past the plain-HTTP check (api_tls.rs tests it), to the admin check; both refuse
+        // before binding.
+        .args(["--bind", "0.0.0.0:0", "--insecure-http"])
         .env("RUST_LOG", "warn")
         .output()
         .expect("run");

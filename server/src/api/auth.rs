@@ -517,7 +517,8 @@ pub async fn login(
     };
     let (token, csrf_token) = users::create_session(&pool, user_id).await?;
     let cookie = format!(
-        "{SESSION_COOKIE}={token}; HttpOnly; SameSite=Strict; Path=/; Max-Age={}",
+        "{SESSION_COOKIE}={token}; {}; Max-Age={}",
+        cookie_attributes(state.secure_cookies),
         users::SESSION_HOURS * 3600
     );
     let mut response = axum::Json(SessionInfo {
@@ -549,11 +550,27 @@ pub async fn logout(
         users::delete_session(state.service.db().pool(), token).await?;
     }
     let mut response = axum::http::StatusCode::NO_CONTENT.into_response();
+    let cleared = format!(
+        "{SESSION_COOKIE}=; {}; Max-Age=0",
+        cookie_attributes(state.secure_cookies)
+    );
     response.headers_mut().insert(
         header::SET_COOKIE,
-        HeaderValue::from_static("causeway_session=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0"),
+        HeaderValue::from_str(&cleared).map_err(anyhow::Error::from)?,
     );
     Ok(response)
+}
+
+/// The session cookie's attributes: never readable by scripts, never sent cross-site, and —
+/// when the browser reaches the server over https (`--tls-cert`, or a TLS-terminating proxy
+/// with `--secure-cookie`) — never sent over plain HTTP, so a network attacker cannot make
+/// the browser leak it to an `http://` address.
+fn cookie_attributes(secure: bool) -> &'static str {
+    if secure {
+        "HttpOnly; Secure; SameSite=Strict; Path=/"
+    } else {
+        "HttpOnly; SameSite=Strict; Path=/"
+    }
 }
 
 #[cfg(test)]

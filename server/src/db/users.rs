@@ -473,6 +473,24 @@ pub async fn record_attempt(
     Ok(())
 }
 
+/// Deletes the login attempts older than `hours` (the back-off's window); the rows deleted.
+/// The back-off reads the same afterwards: [`pair_failures`] never counts a failure that old,
+/// and a success that old only resets failures older still. Without this the table grows by
+/// one row per password ever checked (the server runs it hourly).
+pub async fn prune_login_attempts(
+    exec: impl Executor<'_, Database = Sqlite>,
+    hours: u32,
+) -> anyhow::Result<u64> {
+    let done = sqlx::query(
+        "DELETE FROM login_attempts WHERE at <= strftime('%Y-%m-%dT%H:%M:%fZ', 'now', ?)",
+    )
+    .bind(format!("-{hours} hours"))
+    .execute(exec)
+    .await
+    .context("cannot prune old login attempts")?;
+    Ok(done.rows_affected())
+}
+
 /// A (user name, address) pair's failed logins since its last success, within a window.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PairFailures {
@@ -524,6 +542,47 @@ pub async fn time_after(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[tokio::test]
+    async fn pruning_keeps_what_the_back_off_counts_and_deletes_the_rest() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let db = crate::db::Db::open(&dir.path().join("c.db"))
+            .await
+            .expect("open");
+        let pool = db.pool();
+        // Old: a failure and a success 30 h ago; recent: two failures of the same pair.
+        for (succeeded, age) in [
+            (0, "-30 hours"),
+            (1, "-29 hours"),
+            (0, "-2 hours"),
+            (0, "-1 hours"),
+        ] {
+            sqlx::query(
+                "INSERT INTO login_attempts (username, address, succeeded, at)
+                 VALUES ('ana', '10.0.0.1', ?, strftime('%Y-%m-%dT%H:%M:%fZ', 'now', ?))",
+            )
+            .bind(succeeded)
+            .bind(age)
+            .execute(pool)
+            .await
+            .expect("insert");
+        }
+        let before = pair_failures(pool, "ana", "10.0.0.1", 24)
+            .await
+            .expect("count");
+        assert_eq!(before.failures, 2);
+        assert_eq!(prune_login_attempts(pool, 24).await.expect("prune"), 2);
+        let after = pair_failures(pool, "ana", "10.0.0.1", 24)
+            .await
+            .expect("count");
+        assert_eq!(after.failures, before.failures);
+        let left: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM login_attempts")
+            .fetch_one(pool)
+            .await
+            .expect("count rows");
+        assert_eq!(left, 2);
+        assert_eq!(prune_login_attempts(pool, 24).await.expect("prune"), 0);
+    }
 
     #[test]
     fn the_pooled_verification_agrees_with_the_crates_own() {
