@@ -13,16 +13,21 @@
 //! * **Acc_θ** = correct samples / samples. The prediction is the window's `predicted` track;
 //!   for the intervention model, when `predicted` is `None`, its top-scored track ([`top_scored`]:
 //!   the paper's Algorithm 3 returns `argmax_k P(go | k removed)` for every stop window, with no
-//!   threshold), and likewise for the attention selector (its most attended track). A baseline
-//!   that predicts nothing has abstained and is wrong, whatever its scores. Correct when IoU(predicted track's box in the last frame,
+//!   threshold), and likewise for every other method: **one ranking rule**, a method that names
+//!   nothing (abstains) is still judged by the top of its fallback scores, and its abstentions
+//!   show as [`Metrics::coverage`] instead. Correct when IoU(predicted track's box in the last frame,
 //!   ground-truth box) > θ; for a `multi_cause` set, when that holds for *any* member. No result,
 //!   no score, or a predicted track without a box in the last frame: wrong. Reported Acc@0.5,
 //!   Acc@0.75 and mAcc = mean of Acc_θ over θ ∈ {0.50, 0.55, …, 0.95}.
-//! * **Flagged** tracks of a window ([`FlagRule`]): for the intervention model, tracks whose
-//!   removal turns the model's `stop` into `go` (factual P(go) ≤ threshold and
-//!   P(go | k removed) above it: RiskBench's BCP rule without its extra margin); for baselines
-//!   and the attention selector, their `predicted` track (the attention selector predicts
-//!   nothing where its model says go).
+//! * **Flagged** track of a window ([`FlagRule`]), **one rule for every method**: the method
+//!   flags its top-ranked object when that object's score passes the method's own documented
+//!   test, else nothing. For the intervention model the test is the abstaining decision rule
+//!   (factual P(go) ≤ threshold and the top removal's P(go | k removed) above it,
+//!   [`crate::decision::abstaining_risk_object`]); for every other method it is its `predicted`
+//!   track (each baseline documents when it names one; the attention selector names nothing
+//!   where its model says go). At most one track per window is flagged.
+//! * **Coverage**: the share of ground-truth samples where the method flagged (named) an
+//!   object; [`Metrics::results`] the share that had a result at all.
 //! * **F1** (RiskBench): over every (window, track present in the window) pair of the clips with
 //!   a ground-truth risk set; positive = a ground-truth risk track in a ground-truth stop window
 //!   (last frame labelled and `stop`). TP/FP/FN count flagged vs positive pairs over *all*
@@ -47,7 +52,11 @@
 //!
 //! A present track is one with a box in at least one frame of the window. Windows without a
 //! result are wrong for Acc, count as unflagged for F1/FA, and are skipped by faithfulness and
-//! go/stop accuracy; [`Metrics::coverage`] says how many ground-truth samples had a result.
+//! go/stop accuracy; [`Metrics::results`] says how many ground-truth samples had a result.
+//!
+//! Tallies add (see [`Tally::merge`]) and [`evaluate_per_clip`] keeps one per clip, so the
+//! server can resample clips for bootstrap intervals ([`Intervals`]): windows of one clip are
+//! strongly correlated, so the clip, not the window, is the unit of resampling.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
@@ -129,24 +138,27 @@ pub fn present_tracks(clip: &Clip, window: WindowRef) -> Vec<TrackId> {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "rule")]
 pub enum FlagRule {
-    /// The intervention model: flagged = removal flips stop to go; frees = P(go | removed) > threshold.
+    /// The intervention model: flags its top removal when the factual pass says stop and that
+    /// removal's P(go | removed) says go; frees = P(go | removed) > threshold.
     Intervention { threshold: f32 },
-    /// Baselines: flagged = frees = the predicted track; no prediction is wrong for Acc.
+    /// Baselines and the attention selector: flagged = frees = the `predicted` track.
     Predicted,
-    /// The attention selector: flagged = frees = the predicted track (none when its model
-    /// already says go), but Acc ranks by score even then, as the paper's attention baseline
-    /// picks the most attended object in every stop window.
-    Ranked,
+    /// A go/stop rule that names no object (e.g. the ego-motion rule): only go/stop accuracy
+    /// counts, with `factual_p_go > threshold` meaning go.
+    GoStop { threshold: f32 },
 }
 
 impl FlagRule {
-    fn flagged(self, result: &WindowResult, track: TrackId) -> bool {
+    /// The one track the method flags in this window, if any.
+    fn named(self, result: &WindowResult) -> Option<TrackId> {
         match self {
-            FlagRule::Intervention { threshold } => {
-                result.factual_p_go.is_some_and(|p| p <= threshold)
-                    && score_of(result, track).is_some_and(|s| s > threshold)
-            }
-            FlagRule::Predicted | FlagRule::Ranked => result.predicted == Some(track),
+            FlagRule::Intervention { threshold } => crate::decision::abstaining_risk_object(
+                result.factual_p_go,
+                &result.scores,
+                threshold,
+            ),
+            FlagRule::Predicted => result.predicted,
+            FlagRule::GoStop { .. } => None,
         }
     }
 
@@ -154,8 +166,14 @@ impl FlagRule {
     fn frees(self, result: &WindowResult, track: TrackId) -> Option<bool> {
         match self {
             FlagRule::Intervention { threshold } => score_of(result, track).map(|s| s > threshold),
-            FlagRule::Predicted | FlagRule::Ranked => Some(result.predicted == Some(track)),
+            FlagRule::Predicted => Some(result.predicted == Some(track)),
+            FlagRule::GoStop { .. } => None,
         }
+    }
+
+    /// Does this rule rank objects at all (everything but a pure go/stop rule)?
+    fn ranks(self) -> bool {
+        !matches!(self, FlagRule::GoStop { .. })
     }
 }
 
@@ -170,8 +188,14 @@ fn score_of(result: &WindowResult, track: TrackId) -> Option<f32> {
 /// Counts behind the metrics of one scenario; add clips, then read [`Tally::metrics`].
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Tally {
+    /// Clips added.
+    #[serde(default)]
+    pub clips: u64,
     pub samples: u64,
     pub samples_with_result: u64,
+    /// Samples where the method flagged (named) an object.
+    #[serde(default)]
+    pub named: u64,
     /// Correct samples per threshold of [`IOU_THRESHOLDS`].
     pub correct: [u64; 10],
     pub true_positives: u64,
@@ -206,9 +230,101 @@ pub struct Metrics {
     /// P(go) units, not fractions of samples).
     pub d_risk: Option<f64>,
     pub d_nonrisk: Option<f64>,
-    /// Share of ground-truth samples that had a result at all.
+    /// Share of ground-truth samples where the method named (flagged) an object; the rest are
+    /// its abstentions, which Acc still ranks by the method's fallback scores.
     pub coverage: Option<f64>,
+    /// Share of ground-truth samples that had a result at all (stored inference may be partial).
+    #[serde(default)]
+    pub results: Option<f64>,
+    /// Clip-bootstrap 95 % intervals of the fractions above (filled by the server; empty
+    /// when nobody resampled).
+    #[serde(default)]
+    pub ci95: Intervals,
+    /// Clips behind these numbers (the scenario's clips in the split).
+    #[serde(default)]
+    pub clips: u64,
     pub counts: Tally,
+}
+
+/// 95 % intervals `[lo, hi]` of a [`Metrics`]' values, in the same units; `None` where the
+/// metric is undefined (or was not resampled).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Intervals {
+    pub acc_50: Option<[f64; 2]>,
+    pub acc_75: Option<[f64; 2]>,
+    pub macc: Option<[f64; 2]>,
+    pub f1: Option<[f64; 2]>,
+    pub false_alarm: Option<[f64; 2]>,
+    pub faithfulness: Option<[f64; 2]>,
+    pub go_stop_accuracy: Option<[f64; 2]>,
+    pub coverage: Option<[f64; 2]>,
+    pub d_risk: Option<[f64; 2]>,
+    pub d_nonrisk: Option<[f64; 2]>,
+}
+
+impl Metrics {
+    /// The values [`Intervals`] covers, by the same names, in a fixed order.
+    pub fn interval_values(&self) -> [Option<f64>; 10] {
+        [
+            self.acc_50,
+            self.acc_75,
+            self.macc,
+            self.f1,
+            self.false_alarm,
+            self.faithfulness,
+            self.go_stop_accuracy,
+            self.coverage,
+            self.d_risk,
+            self.d_nonrisk,
+        ]
+    }
+}
+
+impl Intervals {
+    /// Built from intervals in [`Metrics::interval_values`]' order.
+    pub fn from_values(values: [Option<[f64; 2]>; 10]) -> Self {
+        let [
+            acc_50,
+            acc_75,
+            macc,
+            f1,
+            false_alarm,
+            faithfulness,
+            go_stop_accuracy,
+            coverage,
+            d_risk,
+            d_nonrisk,
+        ] = values;
+        Intervals {
+            acc_50,
+            acc_75,
+            macc,
+            f1,
+            false_alarm,
+            faithfulness,
+            go_stop_accuracy,
+            coverage,
+            d_risk,
+            d_nonrisk,
+        }
+    }
+
+    /// In [`Metrics::interval_values`]' order.
+    pub fn values(&self) -> [Option<[f64; 2]>; 10] {
+        [
+            self.acc_50,
+            self.acc_75,
+            self.macc,
+            self.f1,
+            self.false_alarm,
+            self.faithfulness,
+            self.go_stop_accuracy,
+            self.coverage,
+            self.d_risk,
+            self.d_nonrisk,
+        ]
+    }
 }
 
 fn ratio(numerator: u64, denominator: u64) -> Option<f64> {
@@ -276,6 +392,7 @@ impl Tally {
         let tracks: HashMap<TrackId, &crate::dataset::Track> =
             clip.tracks.iter().map(|t| (t.id, t)).collect();
 
+        self.clips += 1;
         for window in windows(clip, window_len) {
             let found = result(window);
             let stop_window = is_stop_window(clip, window);
@@ -284,25 +401,27 @@ impl Tally {
             // The model's tracks that stand for a risk object in this window: the risk ids
             // themselves, or the tracker's track that best covers each risk box.
             let risk_here = risk_tracks_at(clip, &risk, &gt_boxes, window.end_frame);
+            // The one flag rule: at most one track, the method's named one.
+            let named = found.and_then(|r| rule.named(r));
 
             // Acc: ground-truth samples. A risk object no track covers still counts: the
             // sample is the ground truth's, the prediction is whatever track the method chose.
-            if stop_window && !risk.is_empty() && !gt_boxes.is_empty() {
+            if rule.ranks() && stop_window && !risk.is_empty() && !gt_boxes.is_empty() {
                 self.samples += 1;
                 if let Some(found) = found {
                     self.samples_with_result += 1;
+                    if named.is_some() {
+                        self.named += 1;
+                    }
                     // Only the intervention model's scores are P(go | k removed).
                     if let FlagRule::Intervention { .. } = rule {
                         self.add_contrast(found, &risk_here);
                     }
+                    // One ranking rule: the named track, else the top of the fallback scores.
                     let predicted_box = found
                         .predicted
-                        .or_else(|| match rule {
-                            FlagRule::Intervention { .. } | FlagRule::Ranked => {
-                                top_scored(&found.scores)
-                            }
-                            FlagRule::Predicted => None,
-                        })
+                        .or(named)
+                        .or_else(|| top_scored(&found.scores))
                         .and_then(|t| tracks.get(&t)?.box_at(window.end_frame))
                         .map(|b| b.bbox);
                     if let Some(predicted_box) = predicted_box {
@@ -319,8 +438,10 @@ impl Tally {
                 }
             }
 
-            let flagged = |t: TrackId| found.is_some_and(|r| rule.flagged(r, t));
-            if !risk.is_empty() {
+            let flagged = |t: TrackId| named == Some(t);
+            if !rule.ranks() {
+                // A go/stop rule flags nothing: F1 and FA say nothing about it.
+            } else if !risk.is_empty() {
                 // F1 over (window, present track) pairs.
                 for &t in &present {
                     let positive = stop_window && risk_here.contains(&t);
@@ -357,8 +478,10 @@ impl Tally {
                         .and_then(|f| f.behaviour),
                 ) {
                     let threshold = match rule {
-                        FlagRule::Intervention { threshold } => threshold,
-                        FlagRule::Predicted | FlagRule::Ranked => DEFAULT_THRESHOLD,
+                        FlagRule::Intervention { threshold } | FlagRule::GoStop { threshold } => {
+                            threshold
+                        }
+                        FlagRule::Predicted => DEFAULT_THRESHOLD,
                     };
                     self.go_stop_windows += 1;
                     if (p > threshold) == (behaviour == Behaviour::Go) {
@@ -367,6 +490,31 @@ impl Tally {
                 }
             }
         }
+    }
+
+    /// Adds another tally's counts (e.g. another clip's): every metric is a ratio of sums, so
+    /// the merged tally's metrics are those of the union.
+    pub fn merge(&mut self, other: &Tally) {
+        self.clips += other.clips;
+        self.samples += other.samples;
+        self.samples_with_result += other.samples_with_result;
+        self.named += other.named;
+        for (mine, theirs) in self.correct.iter_mut().zip(other.correct) {
+            *mine += theirs;
+        }
+        self.true_positives += other.true_positives;
+        self.false_positives += other.false_positives;
+        self.false_negatives += other.false_negatives;
+        self.fa_windows += other.fa_windows;
+        self.fa_flagged += other.fa_flagged;
+        self.faithfulness_pairs += other.faithfulness_pairs;
+        self.faithfulness_agree += other.faithfulness_agree;
+        self.go_stop_windows += other.go_stop_windows;
+        self.go_stop_correct += other.go_stop_correct;
+        self.d_risk_sum += other.d_risk_sum;
+        self.d_risk_windows += other.d_risk_windows;
+        self.d_nonrisk_sum += other.d_nonrisk_sum;
+        self.d_nonrisk_windows += other.d_nonrisk_windows;
     }
 
     /// One sample's causal contrast: the window's mean ΔP(go) over its risk and its
@@ -431,7 +579,10 @@ impl Tally {
             d_risk: (self.d_risk_windows > 0).then(|| self.d_risk_sum / self.d_risk_windows as f64),
             d_nonrisk: (self.d_nonrisk_windows > 0)
                 .then(|| self.d_nonrisk_sum / self.d_nonrisk_windows as f64),
-            coverage: ratio(self.samples_with_result, self.samples),
+            coverage: ratio(self.named, self.samples),
+            results: ratio(self.samples_with_result, self.samples),
+            ci95: Intervals::default(),
+            clips: self.clips,
             counts: self.clone(),
         }
     }
@@ -445,18 +596,36 @@ pub fn evaluate(
     window_len: u32,
     rule: FlagRule,
 ) -> BTreeMap<Scenario, Metrics> {
+    evaluate_per_clip(clips, results, window_len, rule)
+        .into_iter()
+        .map(|(s, per_clip)| {
+            let mut all = Tally::default();
+            for tally in &per_clip {
+                all.merge(tally);
+            }
+            (s, all.metrics())
+        })
+        .collect()
+}
+
+/// One tally per clip, per scenario (in `clips` order): what a clip bootstrap resamples.
+pub fn evaluate_per_clip(
+    clips: &[Clip],
+    results: &[WindowResult],
+    window_len: u32,
+    rule: FlagRule,
+) -> BTreeMap<Scenario, Vec<Tally>> {
     let by_window: HashMap<(&str, WindowRef), &WindowResult> = results
         .iter()
         .map(|r| ((r.clip.as_str(), r.window), r))
         .collect();
-    let mut tallies: BTreeMap<Scenario, Tally> = BTreeMap::new();
+    let mut tallies: BTreeMap<Scenario, Vec<Tally>> = BTreeMap::new();
     for clip in clips {
-        tallies
-            .entry(clip.scenario)
-            .or_default()
-            .add_clip(clip, window_len, rule, |w| {
-                by_window.get(&(clip.id.as_str(), w)).copied()
-            });
+        let mut tally = Tally::default();
+        tally.add_clip(clip, window_len, rule, |w| {
+            by_window.get(&(clip.id.as_str(), w)).copied()
+        });
+        tallies.entry(clip.scenario).or_default().push(tally);
     }
-    tallies.into_iter().map(|(s, t)| (s, t.metrics())).collect()
+    tallies
 }

@@ -23,6 +23,15 @@ pub struct MethodRow {
     pub oracle_state: bool,
     pub model_sha256: Option<String>,
     pub operator: Option<Operator>,
+    /// When the method flags (names) an object, in words: the one flag rule of
+    /// docs/metrics.md applied to this method (e.g. its fitted threshold). Empty in old tables.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub flag_rule: String,
+    /// The threshold fitted on the train split behind `flag_rule` (a rule baseline's top
+    /// score, or the ego-motion rule's frame difference), when there is one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fitted_threshold: Option<f64>,
+    /// Every scenario's metrics; each carries its clip-bootstrap `ci95` intervals and `clips`.
     pub scenarios: BTreeMap<Scenario, Metrics>,
 }
 

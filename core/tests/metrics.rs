@@ -211,7 +211,7 @@ fn three_windows_give_the_hand_computed_numbers() {
             None,
         ),
         // Stop, model says stop. Top = track 1 (IoU 1 with the truth): correct at every θ.
-        // Flagged: 1 (TP) and 3 (FP). Faithfulness: 1 agrees, 2 agrees, 3 disagrees.
+        // Flagged: 1 only (TP; one flag per window, the top removal, though 3 frees too). Faithfulness: 1 agrees, 2 agrees, 3 disagrees.
         result(
             "crossing",
             3,
@@ -244,10 +244,10 @@ fn three_windows_give_the_hand_computed_numbers() {
             m.counts.false_positives,
             m.counts.false_negatives
         ),
-        (1, 1, 1)
+        (1, 0, 1)
     );
     assert!(
-        close(m.precision, 0.5) && close(m.recall, 0.5) && close(m.f1, 0.5),
+        close(m.precision, 1.0) && close(m.recall, 0.5) && close(m.f1, 2.0 / 3.0),
         "{m:?}"
     );
     assert_eq!(
@@ -260,7 +260,10 @@ fn three_windows_give_the_hand_computed_numbers() {
         "{:?}",
         m.go_stop_accuracy
     );
-    assert!(close(m.coverage, 1.0));
+    // Named in window 3 only (window 4's model says go): half the samples; both had a result.
+    assert!(close(m.coverage, 0.5), "{:?}", m.coverage);
+    assert!(close(m.results, 1.0));
+    assert_eq!(m.clips, 1);
 }
 
 #[test]
@@ -342,11 +345,12 @@ fn a_baseline_is_judged_by_its_predicted_track() {
 }
 
 #[test]
-fn a_baseline_that_predicts_nothing_is_wrong_whatever_its_scores() {
+fn a_baseline_that_names_nothing_is_ranked_by_its_fallback_scores_and_loses_coverage() {
     let clip = crossing_clip();
-    // Scores favour the true track 1, but the baseline abstains (`predicted: None`).
+    // The baseline abstains (`predicted: None`) but its fallback scores favour the true track 1:
+    // Acc ranks every method by its scores, and the abstentions show as coverage 0.
     let results: Vec<WindowResult> = (3..=4)
-        .map(|end| result("crossing", end, None, &[(1, 0.0), (2, 0.0), (3, 0.0)], None))
+        .map(|end| result("crossing", end, None, &[(1, 0.3), (2, 0.1), (3, 0.2)], None))
         .collect();
     let m = metrics::evaluate(
         std::slice::from_ref(&clip),
@@ -356,8 +360,19 @@ fn a_baseline_that_predicts_nothing_is_wrong_whatever_its_scores() {
     )
     .remove(&Scenario::CrossingVehicle)
     .expect("the clip's scenario");
-    assert_eq!(m.acc_50, Some(0.0));
-    // The model, by contrast, is judged by its arg max even when nothing crosses the threshold.
+    assert_eq!(m.acc_50, Some(1.0));
+    assert_eq!(m.coverage, Some(0.0));
+    assert_eq!(m.results, Some(1.0));
+    // Nothing named: nothing flagged, both positives missed.
+    assert_eq!(
+        (
+            m.counts.true_positives,
+            m.counts.false_positives,
+            m.counts.false_negatives
+        ),
+        (0, 0, 2)
+    );
+    // The model is judged by the same rule: its arg max even when nothing crosses the threshold.
     let results: Vec<WindowResult> = (3..=4)
         .map(|end| {
             result(
@@ -373,6 +388,105 @@ fn a_baseline_that_predicts_nothing_is_wrong_whatever_its_scores() {
         .remove(&Scenario::CrossingVehicle)
         .expect("the clip's scenario");
     assert_eq!(m.acc_50, Some(1.0));
+    assert_eq!(
+        m.coverage,
+        Some(0.0),
+        "no removal reaches go: nothing named"
+    );
+}
+
+#[test]
+fn the_flag_rule_is_the_same_named_track_for_every_method() {
+    // A go clip (no risk object): the model flags only where it says stop and its top removal
+    // says go; a baseline flags where it names a track. Same windows, same verdicts.
+    let clip = Clip {
+        id: ClipId::parse("cruise").expect("test clip id"),
+        scenario: Scenario::Go,
+        cause: Some(Cause::None),
+        labelled_window: None,
+        risk_objects: Vec::new(),
+        frames: (0..6).map(|i| frame(i, Behaviour::Go)).collect(),
+        tracks: vec![
+            track(5, [0.0, 0.0, 10.0, 10.0], 0..=5),
+            track(6, [20.0, 0.0, 30.0, 10.0], 0..=5),
+        ],
+        counterfactuals: Vec::new(),
+        ground_truth: None,
+    };
+    // Windows 2..=5. Model: 2 stop + frees (flag), 3 go (no), 4 stop but nothing frees (no),
+    // 5 stop + frees 6 (flag); stored `predicted` is ignored: the rule decides.
+    let model = vec![
+        result("cruise", 2, Some(0.3), &[(5, 0.9), (6, 0.2)], None),
+        result("cruise", 3, Some(0.9), &[(5, 0.95), (6, 0.9)], Some(5)),
+        result("cruise", 4, Some(0.2), &[(5, 0.4), (6, 0.3)], None),
+        result("cruise", 5, Some(0.2), &[(5, 0.3), (6, 0.7)], None),
+    ];
+    let m = metrics::evaluate(std::slice::from_ref(&clip), &model, 3, MODEL)
+        .remove(&Scenario::Go)
+        .expect("the clip's scenario");
+    assert_eq!((m.counts.fa_windows, m.counts.fa_flagged), (4, 2));
+    // A baseline that names in windows 2 and 5 only has the same false-alarm rate.
+    let baseline: Vec<WindowResult> = (2..=5)
+        .map(|end| {
+            let named = (end == 2 || end == 5).then_some(5);
+            result("cruise", end, None, &[(5, 0.9), (6, 0.1)], named)
+        })
+        .collect();
+    let b = metrics::evaluate(
+        std::slice::from_ref(&clip),
+        &baseline,
+        3,
+        FlagRule::Predicted,
+    )
+    .remove(&Scenario::Go)
+    .expect("the clip's scenario");
+    assert_eq!(b.false_alarm, m.false_alarm);
+    assert!(close(b.false_alarm, 0.5));
+    // A go/stop rule names nothing: no false alarms counted at all, only go/stop accuracy.
+    let go_stop: Vec<WindowResult> = (2..=5)
+        .map(|end| {
+            result(
+                "cruise",
+                end,
+                Some(if end == 3 { 0.2 } else { 0.8 }),
+                &[],
+                None,
+            )
+        })
+        .collect();
+    let g = metrics::evaluate(
+        std::slice::from_ref(&clip),
+        &go_stop,
+        3,
+        FlagRule::GoStop { threshold: 0.5 },
+    )
+    .remove(&Scenario::Go)
+    .expect("the clip's scenario");
+    assert_eq!(g.false_alarm, None);
+    assert!(close(g.go_stop_accuracy, 0.75));
+}
+
+#[test]
+fn per_clip_tallies_merge_into_the_pooled_tally() {
+    let mut other = crossing_clip();
+    other.id = ClipId::parse("crossing-2").expect("test clip id");
+    let clips = [crossing_clip(), other];
+    let results: Vec<WindowResult> = ["crossing", "crossing-2"]
+        .iter()
+        .flat_map(|c| {
+            (2..=4).map(move |end| result(c, end, Some(0.2), &[(1, 0.7), (2, 0.3)], None))
+        })
+        .collect();
+    let per_clip = metrics::evaluate_per_clip(&clips, &results, 3, MODEL);
+    let tallies = &per_clip[&Scenario::CrossingVehicle];
+    assert_eq!(tallies.len(), 2);
+    let mut merged = Tally::default();
+    for t in tallies {
+        merged.merge(t);
+    }
+    let pooled = &metrics::evaluate(&clips, &results, 3, MODEL)[&Scenario::CrossingVehicle];
+    assert_eq!(&merged, &pooled.counts);
+    assert_eq!(pooled.clips, 2);
 }
 
 #[test]
@@ -396,9 +510,14 @@ fn the_attention_selector_is_ranked_for_accuracy_but_flags_only_where_its_model_
             None,
         ),
     ];
-    let m = metrics::evaluate(std::slice::from_ref(&clip), &results, 3, FlagRule::Ranked)
-        .remove(&Scenario::CrossingVehicle)
-        .expect("the clip's scenario");
+    let m = metrics::evaluate(
+        std::slice::from_ref(&clip),
+        &results,
+        3,
+        FlagRule::Predicted,
+    )
+    .remove(&Scenario::CrossingVehicle)
+    .expect("the clip's scenario");
     // Acc@0.5: both correct (track 3's IoU with the truth is ≈ 0.538); Acc@0.75: window 3 only.
     assert!(close(m.acc_50, 1.0) && close(m.acc_75, 0.5), "{m:?}");
     // Flags: track 1 in window 3 only: TP 1, FN 1 (window 4), no FP.
@@ -438,7 +557,8 @@ fn a_window_whose_prediction_has_no_scores_is_wrong() {
         .remove(&Scenario::CrossingVehicle)
         .expect("the clip's scenario");
     assert_eq!(m.acc_50, Some(0.0));
-    assert_eq!(m.coverage, Some(1.0));
+    assert_eq!(m.coverage, Some(0.0), "nothing to name");
+    assert_eq!(m.results, Some(1.0));
 }
 
 #[test]

@@ -51,7 +51,12 @@ NAMES = {"paper": "Algorithm 1 as written (`--scheme paper`)",
          "cf_adamw_geo_cos_s2": "counterfactual + box geometry + AdamW, cosine learning rate, seed 2 (2 torch threads)",
          "cf_adamw_geo_sno3": "counterfactual + box geometry + AdamW, stop_no_object windows drawn 3x (2 torch threads)",
          "cf_adamw_geo_cos_s1_sno2": "counterfactual + box geometry + AdamW, cosine learning rate, seed 1, stop_no_object windows drawn 2x (2 torch threads)",
-         "cf_adamw_geo_cos_s1_sno3": "counterfactual + box geometry + AdamW, cosine learning rate, seed 1, stop_no_object windows drawn 3x (2 torch threads)"}
+         "cf_adamw_geo_cos_s1_sno3": "counterfactual + box geometry + AdamW, cosine learning rate, seed 1, stop_no_object windows drawn 3x (2 torch threads)",
+         # Issue 24's box-only learned baseline: the reference's recipe (counterfactual, AdamW,
+         # cosine rate, 2797 steps), no pixels; seed 2 is shipped as causeway-synth-v2-boxes.
+         "boxes_cos_s0": "box-only learned baseline (no pixels), counterfactual + AdamW, cosine learning rate, seed 0",
+         "boxes_cos_s1": "box-only learned baseline (no pixels), counterfactual + AdamW, cosine learning rate, seed 1",
+         "boxes_cos_s2": "box-only learned baseline (no pixels), counterfactual + AdamW, cosine learning rate, seed 2 (shipped `causeway-synth-v2-boxes`)"}
 # Our retraining of the paper's Table 2 rows at the constant-rate recipe (the reference until the
 # cosine rate replaced it; every row shares its constant learning rate): (row, test evaluation
 # `STEM.test.eval.json` in the compared directory, the paper's row or None). "TwI" is our

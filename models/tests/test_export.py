@@ -152,7 +152,8 @@ def test_the_card_records_the_training_budget_and_hardware(exported):
     assert card["training"]["lr_schedule"] == "constant" and card["training"]["scenario_weight"] == {}
 
 
-@pytest.mark.parametrize("name", ["causeway-synth-v2", "causeway-synth-v2-attention", "causeway-synth-v2-pixel"])
+@pytest.mark.parametrize("name", ["causeway-synth-v2", "causeway-synth-v2-attention", "causeway-synth-v2-pixel",
+                                  "causeway-synth-v2-boxes"])
 def test_the_shipped_model_matches_its_card_and_the_contract(name):
     card = json.loads((MODELS_DIR / f"{name}.card.json").read_text())
     for role, g in card["graphs"].items():

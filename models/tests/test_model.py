@@ -3,7 +3,7 @@ import pytest
 import torch
 import torchvision
 
-from causeway_train.model import Backbone, DrivingModel, ModelConfig, load_torchvision_resnet, logits_of
+from causeway_train.model import Backbone, DrivingModel, ModelConfig, load_torchvision_resnet, logits_of, make_model
 from causeway_train.intervention import box_pixels, erase_box
 from causeway_train.variants import VARIANTS
 
@@ -13,7 +13,7 @@ TINY = dict(input_width=64, input_height=32, width=8, blocks=(1, 1, 1), hidden=1
 
 def tiny_model(name: str, **over) -> DrivingModel:
     torch.manual_seed(0)
-    return DrivingModel(ModelConfig(**{**TINY, **VARIANTS[name].model, **over}))
+    return make_model(ModelConfig(**{**TINY, **VARIANTS[name].model, **over}))
 
 
 def inputs(b: int, n: int, seed: int = 0, t: int = 3, h: int = 32, w: int = 64):
@@ -28,11 +28,13 @@ def inputs(b: int, n: int, seed: int = 0, t: int = 3, h: int = 32, w: int = 64):
 # Every variant as the paper has it, with the object branch on a finer stage (pixel attention has
 # no object branch, and pools the last stage; the feature operator edits the last stage's map,
 # which the ego feature averages), and (for the
-# variants that have an object branch, which box geometry belongs to) with box geometry.
+# variants that have an object branch, which box geometry belongs to) with box geometry. The
+# box-only model has neither a feature map nor a geometry embedding (it reads the geometry itself).
+IMAGE_VARIANTS = sorted(name for name in VARIANTS if VARIANTS[name].model.get("backbone") != "none")
 SHAPES = [(name, 0, 0) for name in sorted(VARIANTS)] + [
-    (name, 1, 0) for name in sorted(VARIANTS)
+    (name, 1, 0) for name in IMAGE_VARIANTS
     if VARIANTS[name].model.get("aggregation") != "pixel" and VARIANTS[name].model.get("mask_mode") != "feature"] + [
-    (name, 0, 6) for name in sorted(VARIANTS) if VARIANTS[name].model.get("use_objects", True)]
+    (name, 0, 6) for name in IMAGE_VARIANTS if VARIANTS[name].model.get("use_objects", True)]
 
 
 @pytest.mark.parametrize("name,roi_stage,geometry", SHAPES)
@@ -51,9 +53,13 @@ def test_every_variant_runs_forward_and_backward_and_every_parameter_gets_a_grad
     for pname, p in model.named_parameters():
         assert p.grad is not None, f"{pname} got no gradient"
         assert torch.isfinite(p.grad).all(), f"{pname} has a non-finite gradient"
-        # With objects present every weight takes part; with none, the object branch may not.
-        if n >= 2 or not (pname.startswith("decoder.obj") or pname.startswith("decoder.roi")
-                          or pname.startswith("decoder.att") or pname.startswith("decoder.geometry")):
+        # With objects present every weight takes part; with none, the object branch may not,
+        # and a box-only model has no input at all: its classifier sees zeros (only biases learn).
+        no_input = n == 0 and model.cfg.backbone == "none" and pname == "classifier.0.weight"
+        if not no_input and (n >= 2 or not (
+                pname.startswith("decoder.obj") or pname.startswith("decoder.roi")
+                or pname.startswith("decoder.att") or pname.startswith("decoder.geometry")
+                or pname.startswith("object_mlp"))):
             assert p.grad.abs().sum() > 0, f"{pname} has an all-zero gradient"
 
 

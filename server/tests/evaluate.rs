@@ -196,7 +196,12 @@ fn the_table_shows_the_hand_computed_numbers_per_method_and_scenario() {
     assert!(approx(&m("crossing_vehicle", "acc_50"), 1.0));
     assert!(approx(&m("crossing_vehicle", "acc_75"), 0.5));
     assert!(approx(&m("crossing_vehicle", "macc"), 0.55));
-    assert!(approx(&m("crossing_vehicle", "f1"), 0.5));
+    // One flag per window, the top removal (docs/metrics.md): window 3 flags track 1 only
+    // (TP), window 4's model says go (FN): F1 = 2 / 3.
+    assert!(approx(&m("crossing_vehicle", "f1"), 2.0 / 3.0));
+    // Named in window 3 of the two samples; both had a result.
+    assert!(approx(&m("crossing_vehicle", "coverage"), 0.5));
+    assert!(approx(&m("crossing_vehicle", "results"), 1.0));
     assert!(m("crossing_vehicle", "false_alarm").is_null());
     assert!(approx(&m("crossing_vehicle", "faithfulness"), 4.0 / 6.0));
     assert!(approx(
@@ -207,14 +212,25 @@ fn the_table_shows_the_hand_computed_numbers_per_method_and_scenario() {
     assert!(m("go", "acc_50").is_null(), "no ground truth in a go clip");
     assert!(approx(&m("go", "go_stop_accuracy"), 0.5));
 
-    // The baselines are computed from the clips on every window, with no P(go).
-    for baseline in ["random", "range", "ttc"] {
+    // The baselines are computed from the clips on every window, with no P(go); each has a
+    // coverage (how often it named something) and a false-alarm rate under the one flag rule.
+    for baseline in [
+        "random",
+        "largest",
+        "centre",
+        "lowest",
+        "middle-largest",
+        "range",
+        "ttc",
+    ] {
         assert!(
-            approx(
-                &metric(&json, baseline, "crossing_vehicle", "coverage"),
-                1.0
-            ),
+            approx(&metric(&json, baseline, "crossing_vehicle", "results"), 1.0),
             "{baseline}"
+        );
+        let coverage = metric(&json, baseline, "crossing_vehicle", "coverage");
+        assert!(
+            coverage.as_f64().is_some_and(|c| (0.0..=1.0).contains(&c)),
+            "{baseline}: {coverage}"
         );
         assert!(metric(&json, baseline, "crossing_vehicle", "go_stop_accuracy").is_null());
         assert!(
@@ -225,6 +241,7 @@ fn the_table_shows_the_hand_computed_numbers_per_method_and_scenario() {
 
     // rgb-mask covers window 3 only (correct at every θ); window 4 has no result: wrong.
     let rgb = |name| metric(&json, "tiny rgb-mask", "crossing_vehicle", name);
+    assert!(approx(&rgb("results"), 0.5));
     assert!(approx(&rgb("coverage"), 0.5));
     assert!(approx(&rgb("acc_50"), 0.5));
     assert!(approx(&rgb("macc"), 0.5));
@@ -257,20 +274,135 @@ fn operators_can_be_chosen_and_the_table_is_printed_as_text_and_markdown() {
         .lines()
         .find(|l| l.starts_with("crossing_vehicle") && l.contains("tiny conv-mask"))
         .expect("a crossing_vehicle line");
-    let cells: Vec<&str> = line.split_whitespace().collect();
-    // scenario, method (two words), clips, samples, coverage, Acc@0.5, Acc@0.75, mAcc, F1, FA,
-    // faithful, go/stop, dP risk, dP other
+    // Cells are at least two spaces apart; a value and its interval are one cell.
+    let cells: Vec<&str> = line
+        .split("  ")
+        .map(str::trim)
+        .filter(|c| !c.is_empty())
+        .collect();
+    // scenario, method, clips, samples, coverage, Acc@0.5, Acc@0.75, mAcc, F1, FA, faithful,
+    // go/stop, dP risk, dP other; one clip: every interval is a point.
     assert_eq!(
-        &cells[3..],
+        &cells[2..],
         [
-            "1", "2", "100.0", "100.0", "50.0", "55.0", "50.0", "—", "66.7", "66.7", "+0.225",
-            "+0.087"
+            "1",
+            "2",
+            "50.0 [50.0–50.0]",
+            "100.0 [100.0–100.0]",
+            "50.0 [50.0–50.0]",
+            "55.0 [55.0–55.0]",
+            "66.7 [66.7–66.7]",
+            "—",
+            "66.7 [66.7–66.7]",
+            "66.7 [66.7–66.7]",
+            "+0.225 [+0.225–+0.225]",
+            "+0.087 [+0.087–+0.087]"
         ]
     );
+    // The go/stop block puts the frames-only rule beside the model.
+    assert!(text.contains("go/stop accuracy"), "{text}");
+    assert!(text.contains("ego-motion go/stop"), "{text}");
 
     let md = std::fs::read_to_string(&markdown).expect("markdown written");
     assert!(md.contains("| scenario | method | clips |"), "{md}");
-    assert!(md.contains("| crossing_vehicle | tiny conv-mask | 1 | 2 | 100.0 | 100.0 | 50.0 | 55.0 | 50.0 | — | 66.7 | 66.7 | +0.225 | +0.087 |"), "{md}");
+    assert!(md.contains("| crossing_vehicle | tiny conv-mask | 1 | 2 | 50.0 [50.0–50.0] | 100.0 [100.0–100.0] | 50.0 [50.0–50.0] | 55.0 [55.0–55.0] | 66.7 [66.7–66.7] | — | 66.7 [66.7–66.7] | 66.7 [66.7–66.7] | +0.225 [+0.225–+0.225] | +0.087 [+0.087–+0.087] |"), "{md}");
+}
+
+#[test]
+fn every_method_in_the_table_has_intervals_and_clips_for_every_cell() {
+    let (tmp, db_path) = prepared();
+    let out = causeway(
+        tmp.path(),
+        &[
+            "evaluate",
+            "--db",
+            db_path.to_str().expect("utf-8"),
+            "--json",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json: Value = serde_json::from_str(&stdout(&out)).expect("JSON output");
+    let methods = json["methods"].as_array().expect("methods");
+    let names: Vec<&str> = methods
+        .iter()
+        .filter_map(|m| m["method"].as_str())
+        .collect();
+    for expected in [
+        "tiny conv-mask",
+        "random",
+        "largest",
+        "centre",
+        "lowest",
+        "middle-largest",
+        "ego-motion go/stop",
+    ] {
+        assert!(
+            names.contains(&expected),
+            "{expected} missing from {names:?}"
+        );
+    }
+    let fields = [
+        "acc_50",
+        "acc_75",
+        "macc",
+        "f1",
+        "false_alarm",
+        "faithfulness",
+        "go_stop_accuracy",
+        "coverage",
+        "d_risk",
+        "d_nonrisk",
+    ];
+    let mut intervals = 0;
+    for method in methods {
+        let name = &method["method"];
+        assert!(
+            method["flag_rule"].as_str().is_some_and(|r| !r.is_empty()),
+            "{name}: a flag rule in words"
+        );
+        let scenarios = method["scenarios"].as_object().expect("scenarios");
+        assert!(!scenarios.is_empty(), "{name}");
+        for (scenario, cell) in scenarios {
+            assert_eq!(
+                cell["clips"], json["clips"][scenario],
+                "{name} {scenario}: the clips behind the cell"
+            );
+            let ci = cell["ci95"].as_object().expect("ci95 on every cell");
+            for field in fields {
+                match (
+                    cell[field].as_f64(),
+                    ci.get(field).and_then(Value::as_array),
+                ) {
+                    (Some(value), Some(bounds)) => {
+                        let lo = bounds[0].as_f64().expect("lo");
+                        let hi = bounds[1].as_f64().expect("hi");
+                        // One clip per scenario here: the bootstrap has nothing to vary.
+                        assert!(
+                            lo <= value + 1e-12 && value <= hi + 1e-12,
+                            "{name} {scenario} {field}: {value} outside [{lo}, {hi}]"
+                        );
+                        intervals += 1;
+                    }
+                    (None, bounds) => assert!(
+                        bounds.is_none(),
+                        "{name} {scenario} {field}: an interval without a value"
+                    ),
+                    (Some(value), None) => {
+                        panic!("{name} {scenario} {field}: {value} without an interval")
+                    }
+                }
+            }
+        }
+    }
+    assert!(intervals > 50, "{intervals}");
+    // The ego-motion rule has go/stop accuracy only, and its threshold was fitted on train.
+    let ego = methods
+        .iter()
+        .find(|m| m["method"] == "ego-motion go/stop")
+        .expect("the go/stop rule");
+    assert!(ego["fitted_threshold"].is_number());
+    assert!(ego["scenarios"]["crossing_vehicle"]["go_stop_accuracy"].is_number());
+    assert!(ego["scenarios"]["crossing_vehicle"]["macc"].is_null());
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! Development helper: `cargo run --release -p causeway-sim --example quick -- OUT CLIPS SEED [preview]`
+//! Development helper: `cargo run --release -p causeway-sim --example quick -- OUT CLIPS SEED [preview] [v3]`
 //! generates a data set without the server crate (the CLI is `causeway simulate`).
 
 fn main() -> anyhow::Result<()> {
@@ -25,7 +25,14 @@ fn main() -> anyhow::Result<()> {
         std::path::Path::new(out),
         clips,
         seed,
-        &causeway_sim::SimConfig::default(),
+        &causeway_sim::SimConfig {
+            generation: if args.iter().any(|a| a == "v3") {
+                causeway_sim::Generation::V3
+            } else {
+                causeway_sim::Generation::V2
+            },
+            ..causeway_sim::SimConfig::default()
+        },
         opts,
     )?;
     println!("{summary}");

@@ -45,8 +45,9 @@ impl Kind {
 pub enum Reaction {
     /// Follows [`Agent::trajectory`] whatever the ego does.
     Scripted,
-    /// Stands at its start pose (at a zebra's kerb, facing the road) and walks along its
-    /// heading at `speed` for `travel` metres once the ego has stopped before the zebra
+    /// Stands at its start pose (at a zebra's kerb, facing the road; or, in benchmark v3, a
+    /// signalling car at a junction, with the ego's stop line as `zebra_x0`) and moves along
+    /// its heading at `speed` for `travel` metres once the ego has stopped before the zebra
     /// (speed < 0.5 m/s, front behind `zebra_x0`), once the ego's rear has passed `zebra_x1`,
     /// or at `give_up_s` at the latest.
     CrossWhenEgoStops {
@@ -406,6 +407,20 @@ impl Trajectory {
     }
 }
 
+/// When a vehicle's brake lamps are lit. Benchmark v2 lit them only on a vehicle that
+/// stands *after having driven*, so a queue's cars (standing from the start) were dark and the
+/// congestion lead always lit: a lamp alone named the cause. v3 applies one rule to every
+/// vehicle with a driver and keeps parked ones dark.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lamps {
+    /// v2: lit while decelerating, or standing after having driven.
+    AfterDriving,
+    /// v3, a vehicle with a driver: lit while decelerating or standing (foot on the brake).
+    Driver,
+    /// v3, a parked vehicle (no driver): never lit.
+    Parked,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Agent {
     pub id: TrackId,
@@ -422,6 +437,15 @@ pub struct Agent {
     /// Per-agent walking phase offset, so a group does not move in lockstep.
     pub gait_phase: f64,
     pub hazard_lights: bool,
+    /// Which rule lights this vehicle's brake lamps ([`Lamps`]).
+    pub lamps: Lamps,
+    /// A turn signal lit on the vehicle's left-front corner and side (benchmark v3): its
+    /// driver is about to pull out; the planner reads it as visible intent.
+    pub turn_signal: bool,
+    /// A pedestrian drawn with the cues of which way they face (benchmark v3): a backpack on
+    /// the back and hair on the back of the head, so facing the road (seen side-on) and
+    /// facing along the sidewalk (seen front or back) differ in more than a few pixels.
+    pub facing_cue: bool,
     /// For a reactive agent, only its first pose (the start) is read by the planner; after
     /// the factual run [`crate::clip`] stores the realised trajectory here.
     pub trajectory: Trajectory,

@@ -352,6 +352,19 @@ pub fn simulate_clip(
     )
 }
 
+/// Clip `index` as its `clip.json` record (tracks with their boxes, labels, counterfactuals),
+/// without painting a pixel: what a boxes-only method reads, at a fraction of the cost.
+pub fn label_clip(
+    cfg: &SimConfig,
+    seed: u64,
+    index: usize,
+    scenario: Scenario,
+) -> anyhow::Result<(Clip, Accepted, u32)> {
+    let (acc, attempts) = simulate_clip(cfg, seed, index, scenario)?;
+    let clip = clip_record(cfg, index, scenario, &acc);
+    Ok((clip, acc, attempts))
+}
+
 /// Generates clip `index` of a data set: labels, counterfactuals, rendered JPEG frames.
 pub fn generate_clip(
     cfg: &SimConfig,
@@ -361,11 +374,56 @@ pub fn generate_clip(
     opts: ClipOptions,
 ) -> anyhow::Result<ClipOutput> {
     let timing = Timing::new(cfg);
-    let (acc, attempts) = simulate_clip(cfg, seed, index, scenario)?;
-    let id = clip_id(index);
+    let (clip, acc, attempts) = label_clip(cfg, seed, index, scenario)?;
     let spec = &acc.spec;
     let n = timing.frames;
 
+    let mut jpegs = Vec::with_capacity(n);
+    let mut rgbs = Vec::with_capacity(if opts.preview { n } else { 0 });
+    for (f, scene) in acc.scenes.iter().enumerate() {
+        let rgb = render::paint(scene, &spec.lighting, f as u64);
+        jpegs.push(render::encode_jpeg(
+            &rgb,
+            scene.width,
+            scene.height,
+            cfg.camera.jpeg_quality,
+        )?);
+        if opts.preview {
+            rgbs.push(rgb);
+        }
+    }
+    let detections = opts.detections.then(|| {
+        crate::detections::detect(
+            &clip,
+            &cfg.detections,
+            cfg.camera.width,
+            cfg.camera.height,
+            &mut clip_rng(seed, index, 1),
+        )
+    });
+    let preview_png = if opts.preview {
+        Some(crate::preview::contact_sheet(&clip, &rgbs, &acc, cfg)?)
+    } else {
+        None
+    };
+    let chain = match spec.intent {
+        Intent::Object(c) => spec.agents.iter().any(|a| a.reaction.watches() == Some(c)),
+        _ => false,
+    };
+    Ok(ClipOutput {
+        clip,
+        jpegs,
+        detections,
+        preview_png,
+        attempts,
+        chain,
+    })
+}
+
+/// The `clip.json` record of an accepted simulation.
+fn clip_record(cfg: &SimConfig, index: usize, scenario: Scenario, acc: &Accepted) -> Clip {
+    let id = clip_id(index);
+    let spec = &acc.spec;
     let mut tracks: Vec<Track> = Vec::new();
     for (ai, agent) in spec.agents.iter().enumerate() {
         let boxes: Vec<TrackBox> = acc
@@ -453,7 +511,7 @@ pub fn generate_clip(
             }
         })
         .collect();
-    let clip = Clip {
+    Clip {
         id,
         scenario,
         cause: Some(cause),
@@ -463,46 +521,5 @@ pub fn generate_clip(
         tracks,
         counterfactuals,
         ground_truth: None,
-    };
-
-    let mut jpegs = Vec::with_capacity(n);
-    let mut rgbs = Vec::with_capacity(if opts.preview { n } else { 0 });
-    for (f, scene) in acc.scenes.iter().enumerate() {
-        let rgb = render::paint(scene, &spec.lighting, f as u64);
-        jpegs.push(render::encode_jpeg(
-            &rgb,
-            scene.width,
-            scene.height,
-            cfg.camera.jpeg_quality,
-        )?);
-        if opts.preview {
-            rgbs.push(rgb);
-        }
     }
-    let detections = opts.detections.then(|| {
-        crate::detections::detect(
-            &clip,
-            &cfg.detections,
-            cfg.camera.width,
-            cfg.camera.height,
-            &mut clip_rng(seed, index, 1),
-        )
-    });
-    let preview_png = if opts.preview {
-        Some(crate::preview::contact_sheet(&clip, &rgbs, &acc, cfg)?)
-    } else {
-        None
-    };
-    let chain = match spec.intent {
-        Intent::Object(c) => spec.agents.iter().any(|a| a.reaction.watches() == Some(c)),
-        _ => false,
-    };
-    Ok(ClipOutput {
-        clip,
-        jpegs,
-        detections,
-        preview_png,
-        attempts,
-        chain,
-    })
 }

@@ -24,6 +24,48 @@ pub struct SimConfig {
     pub appearance: AppearanceConfig,
     pub ego: EgoConfig,
     pub detections: DetectionsConfig,
+    /// Which benchmark generation the scenario builders draw ([`Generation`]). Left out of
+    /// the serialised config while it is the default (v2), so a v2 data set's
+    /// `generator.config` stays byte-identical to the one made before v3 existed.
+    #[serde(skip_serializing_if = "Generation::is_v2")]
+    pub generation: Generation,
+}
+
+/// A benchmark generation: the rules by which scenes are drawn. The generator version in
+/// `dataset.json` ends in `+v2` or `+v3` accordingly (docs/scenarios.md says what each adds).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Generation {
+    /// The perceptive planner with reactive agents (the embedded default benchmark).
+    #[default]
+    V2,
+    /// v2 plus scenes where box geometry does not give the cause away: same-role twins in
+    /// the cause's place told apart by pixels (turn signals, facing), one brake-lamp rule for
+    /// every vehicle with a driver, nearer and larger distractors at junctions.
+    V3,
+}
+
+impl Generation {
+    pub fn is_v2(&self) -> bool {
+        *self == Generation::V2
+    }
+
+    /// `v2` / `v3`: the build-metadata tag of the generator version.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Generation::V2 => "v2",
+            Generation::V3 => "v3",
+        }
+    }
+
+    /// Parses `v2` / `v3` (the `causeway simulate --generator` value).
+    pub fn parse(text: &str) -> anyhow::Result<Self> {
+        match text {
+            "v2" => Ok(Generation::V2),
+            "v3" => Ok(Generation::V3),
+            other => anyhow::bail!("unknown generator {other:?}: expected v2 or v3"),
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -525,6 +567,10 @@ impl SimConfig {
 pub const DEFAULT_CONFIG_TOML: &str = r#"# causeway-sim configuration. Every field is optional; missing ones take these defaults.
 # Copy this file and change a few numbers for a shifted test set (e.g. another camera,
 # lighting.brightness_max = 0.7 for dusk, traffic.density = 2.0 for busy streets).
+
+generation = "v2"      # benchmark generation: v2 (the embedded default benchmark) or v3, where
+                       # box geometry does not give the cause away (docs/scenarios.md);
+                       # `causeway simulate --generator v3` sets it too
 
 [clip]
 fps = 3.0              # frames per second (the paper samples HDD at 3 fps)

@@ -237,14 +237,21 @@ pub fn split(scenarios: &[Scenario]) -> Splits {
     splits
 }
 
-/// The benchmark generation of the simulator: v2 is the perceptive planner with reactive
-/// agents, real stops and scenarios that separate causal from collision risk.
+/// The benchmark generation of the default configuration: v2 is the perceptive planner with
+/// reactive agents, real stops and scenarios that separate causal from collision risk (the
+/// embedded default benchmark is made with it). v3 is chosen by `config.generation`.
 pub const BENCHMARK: &str = "v2";
 
-/// `generator.version` of `dataset.json`: the crate version and the benchmark generation,
-/// e.g. `0.1.0+v2` (semver build metadata, so it still reads as the crate version).
+/// `generator.version` of `dataset.json` for the default configuration: the crate version and
+/// the benchmark generation, e.g. `0.1.0+v2` (semver build metadata, so it still reads as the
+/// crate version).
 pub fn generator_version() -> String {
-    format!("{}+{BENCHMARK}", env!("CARGO_PKG_VERSION"))
+    generator_version_of(crate::config::Generation::default())
+}
+
+/// `generator.version` of a data set drawn by `generation`, e.g. `0.1.0+v3`.
+pub fn generator_version_of(generation: crate::config::Generation) -> String {
+    format!("{}+{}", env!("CARGO_PKG_VERSION"), generation.as_str())
 }
 
 /// The manifest of a data set whose clip `i` has scenario `scenarios[i]`.
@@ -262,7 +269,7 @@ pub fn manifest(seed: u64, config: &SimConfig, scenarios: &[Scenario]) -> Datase
         splits: split(scenarios),
         generator: Some(Generator {
             name: "causeway-sim".to_string(),
-            version: generator_version(),
+            version: generator_version_of(config.generation),
             seed,
             config: config.to_json(),
         }),

@@ -10,7 +10,9 @@
 //! - **predicts** an agent from its current perceived position and velocity (constant
 //!   velocity over the yield horizon), plus *visible intent*: a pedestrian standing at a
 //!   zebra's kerb facing the road is about to cross, a pedestrian on the sidewalk elsewhere
-//!   is not, a vehicle that must give way and can still stop comfortably will;
+//!   is not, a vehicle that must give way and can still stop comfortably will, and (benchmark
+//!   v3) a car waiting on the cross street with priority and its turn signal on is about to
+//!   pull out, the same car without one is not;
 //! - **knows right of way**: at an uncontrolled junction traffic from the right has
 //!   priority (the ego yields to it; traffic from the left yields to the ego), a green light
 //!   gives the ego priority over all cross traffic, a stop sign takes it away; red lights and
@@ -461,6 +463,29 @@ pub fn simulate(
                     influencers[i] = true;
                     constraints.push(Constraint {
                         accel: stop_before(p, v, c.x0 - 1.5 - front, a_free, was_reacting),
+                        binding: Binding::Agent(i),
+                    });
+                }
+                continue;
+            }
+            // Visible intent of a waiting vehicle (benchmark v3): one on the cross street with
+            // its turn signal on, nose towards the ego's road, on the approach that has
+            // priority (from the right), is about to pull out; the ego stops at its line and
+            // stays there until the car has crossed its path. The same car without a signal
+            // is expected to stay put.
+            if a.kind.is_vehicle()
+                && a.turn_signal
+                && q.y - a.length / 2.0 < band_hi
+                && let (Some(junction), Some(sl)) = (world.intersection, stop_line)
+                && junction.control == Control::None
+                && (q.x - junction.x).abs() < hr + 0.5
+                && q.y < 0.0
+                && q.heading.sin() > 0.7
+            {
+                if sl - front > -0.5 && sl < reach + 20.0 {
+                    influencers[i] = true;
+                    constraints.push(Constraint {
+                        accel: stop_before(p, v, sl - 0.5 - front, a_free, was_reacting),
                         binding: Binding::Agent(i),
                     });
                 }

@@ -36,5 +36,5 @@ pub mod render;
 pub mod scenario;
 pub mod world;
 
-pub use config::{DEFAULT_CONFIG_TOML, SimConfig};
+pub use config::{DEFAULT_CONFIG_TOML, Generation, SimConfig};
 pub use dataset::{BenchReport, GenerateOptions, Summary, bench, generate};

@@ -85,3 +85,21 @@ fn the_shifted_test_set_config_is_one_file_away() {
         "the camera used is recorded"
     );
 }
+
+#[test]
+fn a_v3_config_is_recorded_and_versioned_and_an_unknown_generation_is_refused() {
+    let cfg = SimConfig::from_toml("generation = \"v3\"").expect("v3 parses");
+    assert_eq!(cfg.generation, causeway_sim::Generation::V3);
+    let m = causeway_sim::dataset::manifest(9, &cfg, &[causeway_core::Scenario::Go]);
+    let g = m.generator.expect("generator");
+    assert!(g.version.ends_with("+v3"), "{}", g.version);
+    assert_eq!(g.config["generation"], "v3");
+    let back: SimConfig = serde_json::from_value(g.config).expect("reads back");
+    assert_eq!(back, cfg);
+    // v2 leaves the field out, so a v2 manifest is what it was before v3 existed.
+    let v2 = causeway_sim::dataset::manifest(9, &SimConfig::default(), &[]);
+    let v2 = v2.generator.expect("generator");
+    assert!(v2.version.ends_with("+v2") && v2.config.get("generation").is_none());
+    let err = SimConfig::from_toml("generation = \"v4\"").expect_err("v4 is no generation");
+    assert!(format!("{err:#}").contains("generation"), "{err:#}");
+}

@@ -53,6 +53,9 @@ fn car(id: u32, x: f64, y: f64, length: f64, width: f64, height: f64) -> Agent {
         skin: [0.8; 3],
         gait_phase: 0.0,
         hazard_lights: false,
+        lamps: causeway_sim::agents::Lamps::AfterDriving,
+        turn_signal: false,
+        facing_cue: false,
         trajectory: Motion::stationary(x, y, 0.0).sample(0.05, 10),
         reaction: causeway_sim::agents::Reaction::Scripted,
     }

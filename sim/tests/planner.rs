@@ -52,6 +52,9 @@ fn vehicle(motion: Motion, steps: usize) -> Agent {
         skin: [0.8; 3],
         gait_phase: 0.0,
         hazard_lights: false,
+        lamps: causeway_sim::agents::Lamps::AfterDriving,
+        turn_signal: false,
+        facing_cue: false,
         trajectory: motion.sample(DT, steps),
         reaction: causeway_sim::agents::Reaction::Scripted,
     }

@@ -135,7 +135,9 @@ def main(argv: list[str] | None = None) -> int:
         model, config = load_run(args.run)
         # The split pair's contract (ego_feature = mean of feature_map) holds only when the
         # object branch pools the last stage; other models ship the monolithic graph only.
-        split = not args.no_split and model.cfg.aggregation == "mean" and model.cfg.roi_stage == 0
+        # A box-only model has no encoder to split off.
+        split = (not args.no_split and model.cfg.aggregation == "mean" and model.cfg.roi_stage == 0
+                 and model.cfg.backbone != "none")
         files = export_graphs(model, Path(args.out_dir), args.name, split=split)
         report = None if args.no_parity else parity(model, files)
         mpath = Path(args.run) / "metrics.json"

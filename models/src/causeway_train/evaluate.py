@@ -10,6 +10,14 @@ only (the paper's unit): top-1 (the predicted track is in the risk set), Acc@0.5
 mAcc (IoU of the predicted and a ground-truth box in the last frame, as `causeway evaluate`),
 and the random-selection expectation of top-1. A window without objects counts as wrong.
 
+Flags (`flagged_object`, `flag_tally`): one rule with `causeway evaluate` (docs/metrics.md, "One
+scoring rule for every method", issue 24): the model flags at most one object per window, its
+top removal, when the factual P(go) ≤ 0.5 and that removal's P(go) > 0.5. F1, the false-alarm
+rate and coverage are counted from it, so they equal Rust's by construction
+(tests/test_metrics_parity.py checks it on stored results). `risk_accuracy` reports coverage;
+F1 and false alarms need every window of every clip (not only the samples), so they are
+counted from stored results by `flag_tally`.
+
 The causal contrast (`risk_accuracy`) asks whether the model tells a cause from a bystander:
 mean ΔP(go) for removing a risk object, a non-risk object, and a background hole of the
 removal holes' own size/position distribution.
@@ -152,6 +160,113 @@ def acc_tally(clips: list[Clip], results: dict[tuple[str, int], dict[int, float]
         tl["acc_50"] = tl["correct"][0] / n
         tl["acc_75"] = tl["correct"][5] / n
         tl["macc"] = sum(c / n for c in tl["correct"]) / len(IOU_THRESHOLDS)
+    return dict(sorted(tallies.items()))
+
+
+FLAG_THRESHOLD = 0.5  # FlagRule::Intervention's threshold in `causeway evaluate` (decision.rs)
+
+
+def flagged_object(factual_p_go: float | None, scores: dict[int, float],
+                   threshold: float = FLAG_THRESHOLD) -> int | None:
+    """The one object the model flags in a window (docs/metrics.md, "One scoring rule for every
+    method"; `decision::abstaining_risk_object`): its top removal (`top_scored`), when the
+    factual P(go) says stop (≤ threshold; a missing one does not abstain) and that removal's
+    P(go | k removed) says go (> threshold); else None. At most one object per window: other
+    removals that also reach go are not flagged (before issue 24 every one of them was)."""
+    if factual_p_go is not None and factual_p_go > threshold:
+        return None
+    best = top_scored(scores)
+    return best if best is not None and scores[best] > threshold else None
+
+
+def present_tracks(clip: Clip, end: int, t: int) -> list[int]:
+    """Tracks with a box in at least one frame of the window ending at `end` (metrics.rs)."""
+    return [tr.id for tr in clip.tracks if any(end - t + 1 <= f <= end for f in tr.boxes)]
+
+
+TRACK_MATCH_IOU = np.float32(0.5)  # metrics.rs::TRACK_MATCH_IOU
+
+
+def risk_tracks_at(clip: Clip, gt_boxes: list, frame: int) -> set[int]:
+    """The model's tracks that stand for the risk objects at `frame` (metrics.rs
+    `risk_tracks_at`): the risk ids when the tracks are the labelled ones, else per risk box the
+    tracker track overlapping it most, if that IoU is at least 0.5 (ties to the lower id)."""
+    if clip.tracks_are_labelled:
+        return set(clip.risk_objects)
+    boxes = [(tr.id, tr.boxes[frame]) for tr in clip.tracks if frame in tr.boxes]
+    out = set()
+    for g in gt_boxes:
+        best = None
+        for track, b in boxes:
+            o = iou(b, g)
+            if o >= TRACK_MATCH_IOU and (best is None or o > best[1] or (o == best[1] and track < best[0])):
+                best = (track, o)
+        if best is not None:
+            out.add(best[0])
+    return out
+
+
+def flag_tally(clips: list[Clip], results: dict[tuple[str, int], dict[int, float]],
+               factual: dict[tuple[str, int], float | None], t: int,
+               threshold: float = FLAG_THRESHOLD, flags=None) -> dict:
+    """F1, false-alarm rate and coverage per scenario (and "all", pooled for convenience) from
+    stored per-window results, exactly as `causeway evaluate` counts them for the intervention
+    model (`core/src/metrics.rs`, `Tally::add_clip` with `FlagRule::Intervention`): the flagged
+    object of a window is `flagged_object` (one at most). `results[(clip id, end)]` =
+    {track: P(go | track removed)}, `factual[(clip id, end)]` = the factual P(go).
+
+    F1 over every (window, present track) pair of the clips with a risk set; positive = a risk
+    track (`risk_tracks_at`) in a stop window (last frame labelled and `stop`). False alarm =
+    flagged windows / windows with a present track, over clips without a risk object. Coverage
+    = flagged samples / samples (`is_risk_sample`). A window without a result flags nothing.
+
+    `flags(factual P(go), scores) -> set of flagged tracks` replaces the rule (a test counts the
+    pre-issue-24 rule with it, to show the parity test tells the two apart)."""
+    if flags is None:
+        def flags(factual_p_go, scores):
+            named = flagged_object(factual_p_go, scores, threshold)
+            return set() if named is None else {named}
+    tallies: dict[str, dict] = {}
+    zero = {"samples": 0, "named": 0, "true_positives": 0, "false_positives": 0, "false_negatives": 0,
+            "fa_windows": 0, "fa_flagged": 0}
+    for clip in clips:
+        risk = set(clip.risk_objects)
+        truth = {tr.id: tr for tr in label_tracks(clip)}
+        lw = clip.labelled_window
+        for key in (clip.scenario, "all"):
+            tallies.setdefault(key, dict(zero))
+        for end in range(t - 1, len(clip.images)):
+            found = results.get((clip.id, end))
+            named = flags(factual.get((clip.id, end)), found) if found is not None else set()
+            stop_window = lw is not None and lw[0] <= end <= lw[1] and clip.behaviours[end] == STOP
+            present = present_tracks(clip, end, t)
+            counts = dict(zero)
+            if risk:
+                gt = [truth[r].boxes[end] for r in clip.risk_objects if r in truth and end in truth[r].boxes]
+                if stop_window and gt:  # is_risk_sample
+                    counts["samples"] = 1
+                    counts["named"] = int(bool(named))
+                risk_here = risk_tracks_at(clip, gt, end)
+                for track in present:
+                    positive = stop_window and track in risk_here
+                    flagged = track in named
+                    if flagged and positive:
+                        counts["true_positives"] += 1
+                    elif flagged:
+                        counts["false_positives"] += 1
+                    elif positive:
+                        counts["false_negatives"] += 1
+            elif present:
+                counts["fa_windows"] = 1
+                counts["fa_flagged"] = int(any(track in named for track in present))
+            for key in (clip.scenario, "all"):
+                for name, v in counts.items():
+                    tallies[key][name] += v
+    for tl in tallies.values():
+        tp, fp, fn = tl["true_positives"], tl["false_positives"], tl["false_negatives"]
+        tl["f1"] = 2 * tp / (2 * tp + fp + fn) if 2 * tp + fp + fn else None
+        tl["false_alarm"] = tl["fa_flagged"] / tl["fa_windows"] if tl["fa_windows"] else None
+        tl["coverage"] = tl["named"] / tl["samples"] if tl["samples"] else None
     return dict(sorted(tallies.items()))
 
 
@@ -348,6 +463,7 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
     samples = risk_samples(windows)
     pool = [windows.scaled_boxes(windows.windows[i]) for i in samples if windows.windows[i].track_ids]
     hits, hits_list, total, chance = defaultdict(int), defaultdict(int), defaultdict(int), defaultdict(float)
+    named = defaultdict(int)  # samples where the one flag rule names an object (coverage)
     by_height = HeightTally()
     sums: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     results: dict[tuple[str, int], dict[int, float]] = {}
@@ -395,9 +511,11 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
                   "d_risk_list_only": [float(v) - factual for v in list_only],
                   "d_risk_mask_only": [float(v) - factual for v in mask_only]}
         by_height.add((clip.scenario, "all"), cause_height(w.track_ids, risk, boxes[-1]), ok)
+        flags = int(flagged_object(factual, scores) is not None)
         for key in (clip.scenario, "all"):
             hits[key] += ok
             hits_list[key] += ok_list
+            named[key] += flags
             total[key] += 1
             chance[key] += rand
             for name, v in values.items():
@@ -407,6 +525,9 @@ def risk_accuracy(model: DrivingModel, windows: WindowSet, device, progress: boo
     risk_out = {k: {"top1": hits[k] / total[k], "top1_list_only": hits_list[k] / total[k],
                     "random_top1": chance[k] / total[k], "windows": total[k],
                     "acc_50": acc[k]["acc_50"], "acc_75": acc[k]["acc_75"], "macc": acc[k]["macc"],
+                    # the share of samples where the model flags (names) an object, by the one
+                    # flag rule of `causeway evaluate` (`flagged_object`)
+                    "coverage": named[k] / total[k],
                     # top-1 by the cause's box height in the last frame, input pixels
                     "top1_by_height": by_height.of(k)}
                 for k in sorted(total)}

@@ -1,6 +1,7 @@
 """ONNX export per `docs/model-contract.md`: the monolithic graph, the encoder/decoder pair,
 and the model card; plus the parity check between PyTorch and ONNX Runtime that the card
-records.
+records. The box-only baseline (`boxes_only.py`) exports through the same path, monolithic
+only, with the contract's four inputs of which it reads two (the card's `inputs_used`).
 
 The dynamo exporter (torch 2.9.1) is used at opset 18 with weights inside the file. Example
 inputs have B = 2 and N = 3 so that neither dimension is specialised to 0 or 1; `Dim.DYNAMIC`
@@ -100,6 +101,8 @@ def export_graphs(model: DrivingModel, out_dir: Path, name: str, split: bool = T
     if split:
         if attention:
             raise ValueError("the attention variants are exported monolithic only (docs/model-contract.md)")
+        if model.cfg.backbone == "none":
+            raise ValueError("a box-only model has no image encoder: it is exported monolithic only")
         if model.cfg.roi_stage:
             raise ValueError("a model whose object branch pools an earlier stage (roi_stage) is exported "
                              "monolithic only: its ego feature is not the mean of that map")
@@ -200,12 +203,38 @@ def write_card(model: DrivingModel, files: dict[str, Path], name: str, config: d
         "training_command": (config or {}).get("command"),
         "training": _card_training(config, metrics),
         "trained_with_intervention": (config or {}).get("intervention"),
+        "supervision": supervision(config),
+        # What the graph reads of its four contract inputs; a box-only model takes `frames` and
+        # `masks` (the contract's inputs) and ignores them (docs/model-contract.md).
+        "inputs_used": (["boxes", "obj_valid"] if cfg.backbone == "none"
+                        else ["frames", "masks", "boxes", "obj_valid"]),
         "metrics": _card_metrics(metrics),
         "parity": parity_report,
     }
     path = files["monolithic"].with_name(f"{name}.card.json")
     path.write_text(json.dumps(card, indent=2) + "\n")
     return path
+
+
+SUPERVISION = {
+    "counterfactual": "simulator-supervised (counterfactual records)",
+    "matched": "weakly supervised (go/stop labels; leak-free matched holes)",
+    "balanced": "weakly supervised (go/stop labels; balanced holes)",
+    "paper": "weakly supervised (go/stop labels; the paper's Algorithm 1)",
+}
+
+
+def supervision(config: dict | None) -> str | None:
+    """What the training labels were, in words: the counterfactual scheme reads the simulator's
+    re-runs (which object's removal frees the ego), supervision a real data set does not have."""
+    if not config:
+        return None
+    if not config.get("intervention"):
+        return "weakly supervised (go/stop labels, no intervention)"
+    training = config.get("training") or {}
+    # Runs that name no scheme used the paper's algorithm without a hole rate, else balanced holes.
+    scheme = training.get("scheme") or ("paper" if training.get("hole_rate") is None else "balanced")
+    return SUPERVISION.get(scheme)
 
 
 def _card_training(config: dict | None, metrics: dict | None) -> dict:

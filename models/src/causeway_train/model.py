@@ -61,7 +61,8 @@ import torch.nn.functional as F
 from torch import nn
 from torchvision.ops import roi_align
 
-BACKBONES = ("partial", "vanilla")
+# "none": no image branch at all, the box-only learned baseline (`boxes_only.py`).
+BACKBONES = ("partial", "vanilla", "none")
 MASK_MODES = ("conv", "rgb", "feature")
 AGGREGATIONS = ("mean", "attention", "pixel")
 
@@ -70,7 +71,7 @@ AGGREGATIONS = ("mean", "attention", "pixel")
 class ModelConfig:
     """Everything that fixes the architecture; saved beside every run and in the model card."""
 
-    backbone: str = "partial"  # "partial" convolutions or "vanilla" ones (Table 2, first column)
+    backbone: str = "partial"  # "partial" convolutions or "vanilla" ones (Table 2, first column); "none": box-only
     # "conv": the mask enters the partial convolutions; "rgb": the masked pixels are zeroed in
     # the (normalised) image and the convolutions see an all-ones mask (Table 2, "Mask");
     # "feature": the encoder sees the whole image and a removed box zeroes the cells of the
@@ -108,6 +109,11 @@ class ModelConfig:
             raise ValueError(f"model config: mask_mode {self.mask_mode!r} is not one of {MASK_MODES}")
         if self.aggregation not in AGGREGATIONS:
             raise ValueError(f"model config: aggregation {self.aggregation!r} is not one of {AGGREGATIONS}")
+        if self.backbone == "none" and (not self.use_objects or self.aggregation != "mean"
+                                        or self.mask_mode != "conv" or self.roi_stage or self.geometry):
+            raise ValueError("model config: a box-only model (backbone 'none') reads the object list only: it "
+                             "needs use_objects, aggregation 'mean', mask_mode 'conv' (the engine's list "
+                             "removal), roi_stage 0 and geometry 0 (its MLP takes the box geometry itself)")
         if self.backbone == "vanilla" and self.mask_mode == "conv":
             raise ValueError("model config: a vanilla CNN has no mask input; use mask_mode 'rgb'")
         if self.mask_mode == "feature" and (self.roi_stage or self.aggregation == "pixel"):
@@ -441,6 +447,8 @@ class DrivingModel(nn.Module):
 
     def __init__(self, cfg: ModelConfig):
         super().__init__()
+        if cfg.backbone == "none":
+            raise ValueError("model config: backbone 'none' is the box-only model; build it with make_model")
         self.cfg = cfg
         self.encoder = Encoder(cfg)
         self.decoder = Decoder(cfg)
@@ -451,6 +459,16 @@ class DrivingModel(nn.Module):
         feature_maps = feature_map.reshape(b, t, *feature_map.shape[1:])
         ego_features = ego.reshape(b, t, -1)
         return self.decoder(feature_maps, ego_features, boxes, obj_valid)
+
+
+def make_model(cfg: ModelConfig) -> nn.Module:
+    """The model a config describes: the driving model, or the box-only baseline (backbone
+    "none"), which has the same forward signature, `cfg` and `encoder.mask_mode`."""
+    if cfg.backbone == "none":
+        from .boxes_only import BoxesOnlyModel  # it imports this module
+
+        return BoxesOnlyModel(cfg)
+    return DrivingModel(cfg)
 
 
 def logits_of(output) -> torch.Tensor:

@@ -26,7 +26,7 @@ from tqdm import tqdm
 from .batches import WindowSet, cache_frames, collate, normalise
 from .dataset import GO, STOP, read_dataset
 from .evaluate import evaluate, go_stop_accuracy
-from .model import DrivingModel, ModelConfig, logits_of, parameter_count
+from .model import DrivingModel, ModelConfig, logits_of, make_model, parameter_count
 from .variants import variant as find_variant
 
 
@@ -83,7 +83,7 @@ def build_model(tc: TrainConfig) -> tuple[DrivingModel, bool]:
     v = find_variant(tc.variant)
     cfg = ModelConfig(**{**v.model, **tc.model})
     intervention = v.intervention if tc.intervention is None else tc.intervention
-    return DrivingModel(cfg), intervention
+    return make_model(cfg), intervention
 
 
 def save_weights(model: DrivingModel, path: Path) -> None:
@@ -100,7 +100,7 @@ def load_run(run: Path | str, device="cpu") -> tuple[DrivingModel, dict]:
     if not cpath.exists():
         raise FileNotFoundError(f"{cpath}: not a run directory (no config.json)")
     config = json.loads(cpath.read_text())
-    model = DrivingModel(ModelConfig.from_dict(config["model"]))
+    model = make_model(ModelConfig.from_dict(config["model"]))
     wpath = run / "model.safetensors"
     if not wpath.exists():
         raise FileNotFoundError(f"{wpath}: the run has no weights yet")
@@ -225,7 +225,9 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
                  if tc.lr_schedule == "cosine" else None)
     # A partial CNN trained with intervention removes with the convolution mask (paper IV-C);
     # a model made for the feature operator is trained with the removal it will be asked.
-    train_mode = "feature" if cfg.mask_mode == "feature" else ("conv" if cfg.backbone == "partial" else "rgb")
+    # A box-only model reads no mask: its removal is the object list's, whatever the label.
+    train_mode = "feature" if cfg.mask_mode == "feature" else (
+        "conv" if cfg.backbone in ("partial", "none") else "rgb")
     start = time.time()
     deadline = start + tc.max_minutes * 60 if tc.max_minutes else None
     step, windows_seen, stopped_early, train_seconds = 0, 0, False, 0.0

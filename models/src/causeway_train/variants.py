@@ -1,6 +1,7 @@
 """The driving-model variants of the paper's ablation (Table 2), plus Table 3's two attention
 baselines: the object-level attention selector (Wang et al. 2018) and pixel-level attention
-with a causality test (Kim & Canny 2017, as the paper re-implements it: `evaluate.py`).
+with a causality test (Kim & Canny 2017, as the paper re-implements it: `evaluate.py`), and
+issue 24's box-only learned baseline (`boxes_only.py`).
 
 Each variant is one flag set: backbone (vanilla / partial convolutions), the inference-time
 removal operator ("rgb": zero the pixels; "conv": zero the partial-conv mask), the object
@@ -63,6 +64,12 @@ VARIANTS: dict[str, Variant] = {
         Variant("pixel_attention",
                 {"backbone": "vanilla", "mask_mode": "rgb", "use_objects": False, "aggregation": "pixel"},
                 False, "pixel-level attention + causality test (Table 3 baseline, Kim & Canny)"),
+        # Issue 24's box-only learned baseline (`boxes_only.py`): never sees a pixel; trained
+        # with intervention like the reference, whose removal here is dropping the box.
+        Variant("boxes_only",
+                {"backbone": "none", "mask_mode": "conv", "use_objects": True, "hidden": 128,
+                 "dropout": 0.1},
+                True, "box-only learned baseline (per-object MLP over the window's boxes, no pixels)"),
     ]
 }
 

@@ -7,34 +7,28 @@
 //! driver yields to is often the nearest. A model that only learned "big box ⇒ cause" ties with
 //! it; a benchmark where it scores high rewards size, not causes.
 //!
-//! Score: the box's area over the largest candidate's area in that frame (1 for the largest),
-//! so scores compare within a window.
+//! Score: the box's area as a share of the image, an absolute value (not relative to the
+//! window's other boxes), so that one flag threshold on the top score ("a box this large is
+//! near enough to stop for") means the same in every window. It names its top box always; the
+//! evaluation table names it only above a threshold fitted on the train split.
 
-use causeway_core::{Clip, TrackId, WindowRef, WindowResult};
+use causeway_core::{Clip, ImageSize, WindowRef, WindowResult};
 
-use super::{candidates, result};
+use super::{area_share, last_boxes, result};
 
-pub fn largest(clip: &Clip, window: WindowRef) -> WindowResult {
-    let areas: Vec<(TrackId, f32)> = candidates(clip, window)
-        .iter()
-        .filter_map(|t| {
-            let b = t.box_at(window.end_frame)?.bbox;
-            let area = (b[2] - b[0]).max(0.0) * (b[3] - b[1]).max(0.0);
-            Some((t.id, if area.is_finite() { area } else { 0.0 }))
-        })
-        .collect();
-    let top = areas.iter().map(|(_, a)| *a).fold(0.0_f32, f32::max);
-    let scores = areas
+pub fn largest(clip: &Clip, image: ImageSize, window: WindowRef) -> WindowResult {
+    let scores = last_boxes(clip, window)
         .into_iter()
-        .map(|(id, a)| (id, if top > 0.0 { a / top } else { 0.0 }))
+        .map(|(id, b)| (id, area_share(b, image)))
         .collect();
-    result(clip, window, scores, true)
+    result(clip, window, scores, |_| true)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::baselines::test_clips::{ClipBuilder, parked, window};
+    use crate::baselines::test_clips::{ClipBuilder, IMAGE, parked, window};
+    use causeway_core::TrackId;
 
     #[test]
     fn the_largest_box_in_the_last_frame_wins_whatever_its_distance() {
@@ -45,11 +39,12 @@ mod tests {
             .agent(parked(2, 30.0, 0.0).bbox([50.0, 60.0, 130.0, 120.0]))
             .agent(parked(3, 15.0, -3.5).bbox([200.0, 90.0, 240.0, 120.0]))
             .build();
-        let r = largest(&clip, window(5));
+        let r = largest(&clip, IMAGE, window(5));
         assert_eq!(r.predicted, Some(TrackId(2)));
+        let image_area = (IMAGE.width * IMAGE.height) as f32;
         assert_eq!(
             r.scores.iter().map(|s| s.p_go_removed).collect::<Vec<_>>(),
-            [200.0 / 4800.0, 1.0, 1200.0 / 4800.0]
+            [200.0 / image_area, 4800.0 / image_area, 1200.0 / image_area]
         );
         assert_eq!(r.factual_p_go, None);
     }
@@ -64,11 +59,12 @@ mod tests {
                     .visible(0..5),
             )
             .build();
-        let r = largest(&clip, window(7));
+        let r = largest(&clip, IMAGE, window(7));
         assert_eq!(r.predicted, Some(TrackId(1)));
         assert_eq!(r.scores.len(), 1);
         let empty = largest(
             &clip,
+            IMAGE,
             WindowRef {
                 end_frame: 400,
                 len: 3,

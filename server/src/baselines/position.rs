@@ -18,7 +18,10 @@
 //! headings and speeds), so it is an oracle-state baseline like `range` and `ttc`; without a
 //! bird's-eye view it abstains. Scores: rule tier (3, 2, 1) plus a closeness term
 //! `1 / (1 + ahead / 10 m)`, divided by 4, so a higher tier always wins and within a tier the
-//! first; objects no rule picks score 0, and when none is picked `predicted` is `None`.
+//! first. Fallback score, so that it ranks every candidate: an object no rule picks scores
+//! `¼ / (1 + d / 10 m)` (`d` its distance from the ego, any direction), at most ¼, below every
+//! picked one. Flag rule: it names its top candidate when a rule picked it (score above ¼);
+//! when none is picked `predicted` is `None`.
 
 use causeway_core::{BevAgent, Category, Clip, EgoState, WindowRef, WindowResult};
 
@@ -70,8 +73,11 @@ pub fn position_with(clip: &Clip, window: WindowRef, params: &PositionParams) ->
             (t.id, score as f32)
         })
         .collect();
-    result(clip, window, scores, false)
+    result(clip, window, scores, |top| f64::from(top) > PICKED)
 }
+
+/// Scores above this were picked by a rule; the fallback scores are at most this.
+const PICKED: f64 = 0.25;
 
 /// The agent's position in the ego's frame: (ahead, left), metres.
 fn ego_frame(ego: &EgoState, a: &BevAgent) -> (f64, f64) {
@@ -82,8 +88,9 @@ fn ego_frame(ego: &EgoState, a: &BevAgent) -> (f64, f64) {
 
 fn rule_score(f: &EgoState, a: &BevAgent, p: &PositionParams) -> f64 {
     let (ahead, left) = ego_frame(f, a);
+    let fallback = PICKED / (1.0 + ahead.hypot(left) / 10.0);
     if ahead <= 0.0 || ahead > p.range_m {
-        return 0.0;
+        return fallback;
     }
     let closeness = 1.0 / (1.0 + ahead / 10.0);
     let relative = (a.heading_rad - f.heading_rad).sin().abs();
@@ -100,7 +107,7 @@ fn rule_score(f: &EgoState, a: &BevAgent, p: &PositionParams) -> f64 {
             2.0
         }
         Category::Vehicle if left.abs() <= p.lane_half_width_m => 1.0,
-        _ => return 0.0,
+        _ => return fallback,
     };
     (tier + closeness) / 4.0
 }
@@ -143,13 +150,20 @@ mod tests {
             .build();
         let r = position(&clip, window(0));
         assert_eq!(r.predicted, Some(TrackId(2)));
-        let zero: Vec<TrackId> = r
+        let unpicked: Vec<TrackId> = r
             .scores
             .iter()
-            .filter(|s| s.p_go_removed == 0.0)
+            .filter(|s| f64::from(s.p_go_removed) <= PICKED)
             .map(|s| s.track)
             .collect();
-        assert_eq!(zero, [TrackId(3), TrackId(4)]);
+        assert_eq!(unpicked, [TrackId(3), TrackId(4)]);
+        // Unpicked objects still rank, by distance: the car 8 m behind above the kerb car
+        // 12.5 m away.
+        assert!(
+            r.scores[3].p_go_removed > r.scores[2].p_go_removed && r.scores[2].p_go_removed > 0.0,
+            "{:?}",
+            r.scores
+        );
     }
 
     #[test]

@@ -2,6 +2,10 @@
 //! stream seeded by `(seed, clip id, window)`. Seeding by the window rather than by a running
 //! stream makes a window's result independent of which other windows were scored and in what
 //! order, so it is reproducible one window at a time (the API asks for single windows).
+//!
+//! Flag rule: after the scores, one more draw from the same stream decides whether it names
+//! its top candidate at all ([`NAME_PROBABILITY`]), so its coverage and false-alarm rate are
+//! those of a coin, comparable with every other method's, instead of "always flags".
 
 use causeway_core::{Clip, WindowRef, WindowResult};
 use rand::{Rng, SeedableRng};
@@ -12,6 +16,9 @@ use super::{candidates, result};
 
 /// The seed of [`random`], the evaluation table's random row.
 pub const DEFAULT_SEED: u64 = 0;
+
+/// The chance that the random baseline names its top candidate in a window.
+pub const NAME_PROBABILITY: f32 = 0.5;
 
 /// [`random_seeded`] with [`DEFAULT_SEED`].
 pub fn random(clip: &Clip, window: WindowRef) -> WindowResult {
@@ -24,7 +31,8 @@ pub fn random_seeded(clip: &Clip, window: WindowRef, seed: u64) -> WindowResult 
         .into_iter()
         .map(|t| (t.id, rng.random::<f32>()))
         .collect();
-    result(clip, window, scores, true)
+    let names = rng.random::<f32>() < NAME_PROBABILITY;
+    result(clip, window, scores, |_| names)
 }
 
 /// A stable digest (not `std`'s hasher, whose output may change between Rust releases).
@@ -73,9 +81,10 @@ mod tests {
     }
 
     #[test]
-    fn every_candidate_gets_a_unit_score_and_the_top_one_is_predicted() {
+    fn every_candidate_gets_a_unit_score_and_the_top_one_is_named_by_a_coin() {
         let clip = three_track_clip();
-        for seed in 0..20 {
+        let mut named = 0;
+        for seed in 0..40 {
             let r = random_seeded(&clip, window(4), seed);
             assert_eq!(r.scores.len(), 3);
             assert!(
@@ -88,16 +97,19 @@ mod tests {
                 .iter()
                 .max_by(|a, b| a.p_go_removed.total_cmp(&b.p_go_removed))
                 .map(|s| s.track);
-            assert_eq!(r.predicted, top);
+            assert!(r.predicted.is_none() || r.predicted == top);
+            named += usize::from(r.predicted.is_some());
             assert_eq!(r.factual_p_go, None);
         }
+        // A fair coin over 40 windows: far from never and from always.
+        assert!((8..=32).contains(&named), "{named}");
     }
 
     #[test]
     fn over_many_seeds_each_track_is_sometimes_predicted() {
         let clip = three_track_clip();
         let mut seen = std::collections::BTreeSet::new();
-        for seed in 0..60 {
+        for seed in 0..120 {
             seen.extend(random_seeded(&clip, window(4), seed).predicted);
         }
         assert_eq!(seen.len(), 3, "{seen:?}");

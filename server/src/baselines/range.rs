@@ -55,7 +55,7 @@ pub fn range(clip: &Clip, window: WindowRef) -> WindowResult {
                 .collect()
         }
     };
-    result(clip, window, scores, true)
+    result(clip, window, scores, |_| true)
 }
 
 #[cfg(test)]

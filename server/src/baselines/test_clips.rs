@@ -5,12 +5,17 @@
 use std::ops::Range;
 
 use causeway_core::{
-    Behaviour, BevAgent, Category, Cause, Clip, ClipId, EgoState, Frame, Scenario, Track, TrackBox,
-    TrackId, WindowRef,
+    Behaviour, BevAgent, Category, Cause, Clip, ClipId, EgoState, Frame, ImageSize, Scenario,
+    Track, TrackBox, TrackId, WindowRef,
 };
 
 pub const FPS: f64 = 3.0;
 pub const FRAMES: u32 = 12;
+/// The image the test boxes are drawn in (boxes reach y = 192 for the nearest objects).
+pub const IMAGE: ImageSize = ImageSize {
+    width: 320,
+    height: 240,
+};
 
 pub fn window(end_frame: u32) -> WindowRef {
     WindowRef { end_frame, len: 3 }

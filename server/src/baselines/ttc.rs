@@ -17,8 +17,12 @@
 //! - Each agent keeps its position, heading and speed; its footprint is its length × width
 //!   rectangle about its centre.
 //! - Time to collision `t` = the first sample time in `0, dt, …, horizon` at which the two
-//!   rectangles overlap (separating-axis test). Score = `1 − t / horizon`; an agent that does not
-//!   collide within the horizon scores 0, and when nothing collides `predicted` is `None`.
+//!   rectangles overlap (separating-axis test). Score = `½ + ½ (1 − t / horizon)`, in `[½, 1]`.
+//! - Fallback score, so that the rule ranks every candidate even when nothing collides: an
+//!   agent that does not collide within the horizon scores `½ / (1 + d / 10 m)` (below ½),
+//!   `d` the closest approach of the two footprints' centres over the horizon.
+//! - Flag rule: it names its top candidate when that one collides (top score ≥ ½); when
+//!   nothing collides `predicted` is `None`.
 //! - Without a bird's-eye view the baseline abstains: every candidate scores 0.
 
 use causeway_core::{BevAgent, Clip, WindowRef, WindowResult};
@@ -72,13 +76,38 @@ pub fn ttc_with(clip: &Clip, window: WindowRef, params: &TtcParams) -> WindowRes
                 let ego = f.ego.as_ref()?;
                 super::bev_agent(clip, f, t.id).map(|a| (ego, a))
             });
-            let score = agent
-                .and_then(|(e, a)| time_to_collision(&ego_box(e, ego_speed, params), a, params))
-                .map_or(0.0, |t| 1.0 - t / params.horizon_s);
+            let score = agent.map_or(0.0, |(e, a)| {
+                let ego = ego_box(e, ego_speed, params);
+                match time_to_collision(&ego, a, params) {
+                    Some(t) => COLLIDES + COLLIDES * (1.0 - t / params.horizon_s),
+                    None => COLLIDES / (1.0 + closest_approach(&ego, a, params) / FALLBACK_SCALE_M),
+                }
+            });
             (t.id, score as f32)
         })
         .collect();
-    result(clip, window, scores, false)
+    result(clip, window, scores, |top| f64::from(top) >= COLLIDES)
+}
+
+/// Scores at or above this collide within the horizon; the fallback scores stay below it.
+const COLLIDES: f64 = 0.5;
+/// The closest approach at which the fallback score is half of [`COLLIDES`].
+const FALLBACK_SCALE_M: f64 = 10.0;
+
+/// The smallest distance between the two footprints' centres over the sampled horizon.
+fn closest_approach(ego: &MovingBox, agent: &BevAgent, p: &TtcParams) -> f64 {
+    let agent = agent_box(agent);
+    let distance = |t: f64| {
+        let (a, b) = (ego.at(t).centre, agent.at(t).centre);
+        (a.0 - b.0).hypot(a.1 - b.1)
+    };
+    if !(p.step_s > 0.0 && p.horizon_s > 0.0) {
+        return distance(0.0);
+    }
+    let steps = (p.horizon_s / p.step_s).ceil() as u32;
+    (0..=steps)
+        .map(|k| distance((f64::from(k) * p.step_s).min(p.horizon_s)))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// An oriented rectangle moving at constant velocity.
@@ -212,10 +241,12 @@ mod tests {
                 .find(|s| s.track == TrackId(id))
                 .map(|s| s.p_go_removed)
         };
-        assert_eq!(score(2), Some(0.0), "the parked car is off the ego's path");
-        // At frame 2 (t = 0.67 s) the collision is about 1.9 s away: score ≈ 1 − 1.9 / 4.
+        // The parked car is off the ego's path: only its fallback score (closest approach).
+        let s2 = score(2).unwrap_or(1.0);
+        assert!(s2 > 0.0 && s2 < 0.5, "{s2}");
+        // At frame 2 (t = 0.67 s) the collision is about 1.9 s away: score ≈ ½ + ½ (1 − 1.9 / 4).
         let s1 = score(1).unwrap_or(0.0);
-        assert!((0.45..0.6).contains(&s1), "{s1}");
+        assert!((0.72..0.8).contains(&s1), "{s1}");
     }
 
     #[test]
@@ -248,11 +279,18 @@ mod tests {
         let r = ttc(&clip, window(4));
         assert_eq!(r.scores.len(), 2);
         assert!(
-            r.scores.iter().all(|s| s.p_go_removed == 0.0),
+            r.scores.iter().all(|s| s.p_go_removed < 0.5),
             "{:?}",
             r.scores
         );
         assert_eq!(r.predicted, None);
+        // It still ranks, by closest approach: the oncoming car passes 3.5 m from the ego's
+        // centre line, the kerb car (already beside the ego) is 4 m off and falling behind.
+        assert!(
+            r.scores[1].p_go_removed > r.scores[0].p_go_removed,
+            "{:?}",
+            r.scores
+        );
     }
 
     #[test]

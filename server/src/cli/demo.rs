@@ -90,6 +90,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             detections: false,
             print_config: false,
             bench: false,
+            generator: None,
         })?;
     }
 
@@ -148,6 +149,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         threshold: causeway_core::metrics::DEFAULT_THRESHOLD,
         max_upload_bytes: None,
         limits: super::serve::Limits::default(),
+        transport: super::serve::Transport::default(),
     })
 }
 

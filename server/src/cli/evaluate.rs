@@ -114,7 +114,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .scenarios
             .iter()
             .filter_map(|(s, m)| {
-                m.coverage
+                m.results
                     .filter(|c| *c < 1.0)
                     .map(|c| format!("{} {:.0}%", s.as_str(), c * 100.0))
             })

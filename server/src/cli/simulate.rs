@@ -33,6 +33,11 @@ pub struct Args {
     /// Measure frames/s on one core (simulate + render + encode, nothing written) and exit.
     #[arg(long)]
     pub bench: bool,
+    /// Benchmark generation to draw: v2 (the embedded default benchmark) or v3 (scenes where
+    /// box geometry does not give the cause away; docs/scenarios.md). Overrides the config's
+    /// `generation`.
+    #[arg(long, value_parser = causeway_sim::Generation::parse)]
+    pub generator: Option<causeway_sim::Generation>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -40,10 +45,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         print!("{}", causeway_sim::DEFAULT_CONFIG_TOML);
         return Ok(());
     }
-    let config = match &args.config {
+    let mut config = match &args.config {
         Some(path) => SimConfig::from_file(path)?,
         None => SimConfig::default(),
     };
+    if let Some(generation) = args.generator {
+        config.generation = generation;
+    }
     if args.bench {
         let clips = args.clips.clamp(1, 10_000);
         let r = causeway_sim::bench(clips, args.seed, &config)?;

@@ -23,6 +23,8 @@
 //!   trail.
 //! * [`users`] — accounts, sessions and login attempts of `causeway serve`.
 //! * [`jobs`] — background jobs of `causeway serve` (an uploaded video ingested and imported).
+//! * [`motion`] — the ego-motion rule's per-frame motion, computed once per data set and
+//!   algorithm and read thereafter.
 //!
 //! The store is async (sqlx) and the command line is not: [`block_on`] bridges the two.
 
@@ -40,6 +42,7 @@ pub mod clips;
 pub mod datasets;
 pub mod import;
 pub mod jobs;
+pub mod motion;
 pub mod results;
 pub mod reviews;
 pub mod runs;

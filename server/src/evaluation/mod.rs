@@ -6,7 +6,16 @@
 //!   operator, scores = P(go | k removed), [`FlagRule::Intervention`]);
 //! * the attention selector, for each attention-variant model with stored results;
 //! * the baselines of [`BASELINES`], computed here on the fly from the clips (they are cheap and
-//!   pure, so they are never cached).
+//!   pure, so they are never cached); the box-geometry ones name their top box above a
+//!   threshold fitted on the train split ([`fit`]);
+//! * the ego-motion go/stop rule ([`crate::baselines::ego_motion`]), read from the frames, with
+//!   its threshold fitted on a bounded sample of the train split: only its go/stop accuracy
+//!   counts. Its per-frame motion is computed once per data set and kept in the store
+//!   ([`db::motion`]): decoding every frame is the one costly step of a table.
+//!
+//! Every method is scored by one rule (docs/metrics.md): ranked by its scores for Acc, flagged
+//! by its named object for F1/FA, with coverage for its abstentions; every cell carries a
+//! clip-bootstrap 95 % interval and its clip count ([`bootstrap`]).
 //!
 //! Shape: [`evaluate`] gathers a [`Table`] (plain data, serialisable as the `--json` output);
 //! [`render`] turns it into the aligned text and markdown tables. Keeping the numbers apart from
@@ -17,18 +26,31 @@ use std::path::Path;
 
 use anyhow::Context as _;
 use causeway_core::api::{LabelCause, LabelState};
-use causeway_core::metrics::{self, FlagRule};
+use causeway_core::metrics::{self, FlagRule, Metrics};
 pub use causeway_core::table::{MethodKind, MethodRow, Table, TrackingSection};
 use causeway_core::tracking_metrics::{TrackingOptions, TrackingTally};
-use causeway_core::{Clip, ClipId, Operator, Scenario, Split, WindowRef, WindowResult};
+use causeway_core::{Clip, ClipId, ImageSize, Operator, Scenario, Split, WindowRef, WindowResult};
 use sha2::{Digest, Sha256};
 
+use crate::baselines::ego_motion;
 use crate::db::{self, Db, results::StoredMethod};
 
+pub mod bootstrap;
+pub mod fit;
 pub mod render;
 
-/// A baseline: a pure function of a clip and a window.
-pub type BaselineFn = fn(&Clip, WindowRef) -> WindowResult;
+/// A baseline: a pure function of a clip, its image size and a window.
+pub type BaselineFn = fn(&Clip, ImageSize, WindowRef) -> WindowResult;
+
+/// When a baseline names (flags) its top-ranked object: the one flag rule, per baseline.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Naming {
+    /// Its own documented rule decides (its `predicted`), said in words.
+    Own(&'static str),
+    /// When its top score is above a threshold fitted on the train split (balanced accuracy of
+    /// naming exactly in the ground-truth samples, [`fit::Objective::BalancedAccuracy`]).
+    FittedOnTrain,
+}
 
 /// A baseline of the table.
 #[derive(Debug, Clone, Copy)]
@@ -38,36 +60,63 @@ pub struct Baseline {
     /// Reads the simulator's exact bird's-eye state (positions, velocities), which a real
     /// system would have to estimate: an upper bound for a perception stack, not a peer.
     pub oracle_state: bool,
+    pub naming: Naming,
 }
 
 /// The baselines every table shows. Adding one is one line here.
 pub const BASELINES: &[Baseline] = &[
     Baseline {
         name: "random",
-        run: crate::baselines::random,
+        run: |clip, _, window| crate::baselines::random(clip, window),
         oracle_state: false,
+        naming: Naming::Own("names its top candidate on a fair coin (p = 0.5)"),
     },
     Baseline {
         name: "largest",
         run: crate::baselines::largest,
         oracle_state: false,
+        naming: Naming::FittedOnTrain,
+    },
+    Baseline {
+        name: "centre",
+        run: crate::baselines::centre,
+        oracle_state: false,
+        naming: Naming::FittedOnTrain,
+    },
+    Baseline {
+        name: "lowest",
+        run: crate::baselines::lowest,
+        oracle_state: false,
+        naming: Naming::FittedOnTrain,
+    },
+    Baseline {
+        name: "middle-largest",
+        run: crate::baselines::middle_largest,
+        oracle_state: false,
+        naming: Naming::FittedOnTrain,
     },
     Baseline {
         name: "range",
-        run: crate::baselines::range,
+        run: |clip, _, window| crate::baselines::range(clip, window),
         oracle_state: true,
+        naming: Naming::FittedOnTrain,
     },
     Baseline {
         name: "ttc",
-        run: crate::baselines::ttc,
+        run: |clip, _, window| crate::baselines::ttc(clip, window),
         oracle_state: true,
+        naming: Naming::Own("names its top candidate when it collides within the 4 s horizon"),
     },
     Baseline {
         name: "position",
-        run: crate::baselines::position,
+        run: |clip, _, window| crate::baselines::position(clip, window),
         oracle_state: true,
+        naming: Naming::Own("names its top candidate when one of its position rules picks it"),
     },
 ];
+
+/// The ego-motion go/stop rule's row name.
+pub const EGO_MOTION: &str = "ego-motion go/stop";
 
 /// What to evaluate.
 #[derive(Debug, Clone)]
@@ -201,6 +250,26 @@ pub async fn evaluate_with(
         dataset.name,
         db::enum_text(&options.split)?
     );
+    // The train split, where the rule baselines' thresholds are fitted (never on the split
+    // they are judged on, unless that is the train split itself: then the note says so).
+    let train = if options.split == Split::Train {
+        clips.clone()
+    } else {
+        let mut train = Vec::new();
+        for summary in db::clips::list(pool, Some(dataset.id), Some(Split::Train)).await? {
+            let loaded = db::clips::load_clip(pool, summary.key)
+                .await?
+                .with_context(|| format!("clip {} vanished while evaluating", summary.id))?;
+            let mut clip = loaded.clip;
+            if let Some(label) = overrides.get(&clip.id) {
+                apply_label(&mut clip, label);
+            }
+            if clip.is_labelled() {
+                train.push(clip);
+            }
+        }
+        train
+    };
 
     let mut stored = db::results::stored_methods(pool, dataset.id).await?;
     if let Some(selector) = &options.model {
@@ -271,7 +340,9 @@ pub async fn evaluate_with(
                 oracle_state: false,
                 model_sha256: Some(method.model_sha256.clone()),
                 operator: None,
-                scenarios: metrics::evaluate(&clips, &results, window_len, FlagRule::Ranked),
+                flag_rule: "names its most attended object where its model says stop".to_owned(),
+                fitted_threshold: None,
+                scenarios: scored(&clips, &results, window_len, FlagRule::Predicted),
             });
         } else {
             let results = db::results::window_results(
@@ -289,7 +360,12 @@ pub async fn evaluate_with(
                 oracle_state: false,
                 model_sha256: Some(method.model_sha256.clone()),
                 operator: Some(method.operator),
-                scenarios: metrics::evaluate(
+                flag_rule: format!(
+                    "names its top removal where factual P(go) <= {t} and that removal's P(go) > {t}",
+                    t = options.threshold
+                ),
+                fitted_threshold: None,
+                scenarios: scored(
                     &clips,
                     &results,
                     window_len,
@@ -315,22 +391,72 @@ pub async fn evaluate_with(
         notes.push(ORACLE_LEFT_OUT_FOOTAGE.to_owned());
     }
     let skip_oracle = tracked || stateless;
+    let image = dataset.manifest.image;
+    let in_sample = options.split == Split::Train;
+    let mut fitted: Vec<String> = Vec::new();
     for baseline in BASELINES
         .iter()
         .filter(|b| !(skip_oracle && b.oracle_state))
     {
-        let results: Vec<WindowResult> = clips
+        let mut results: Vec<WindowResult> = clips
             .iter()
-            .flat_map(|clip| metrics::windows(clip, window_len).map(|w| (baseline.run)(clip, w)))
+            .flat_map(|clip| {
+                metrics::windows(clip, window_len).map(|w| (baseline.run)(clip, image, w))
+            })
             .collect();
+        let (flag_rule, fitted_threshold) = match baseline.naming {
+            Naming::Own(rule) => (rule.to_owned(), None),
+            Naming::FittedOnTrain => {
+                let pairs = naming_pairs(&train, window_len, image, baseline.run);
+                match fit::fit_threshold(&pairs, fit::Objective::BalancedAccuracy) {
+                    Some(threshold) => {
+                        for r in &mut results {
+                            crate::baselines::name_above(r, threshold);
+                        }
+                        fitted.push(format!("{} {threshold:.3}", baseline.name));
+                        (
+                            format!(
+                                "names its top box when its score is above {threshold:.3} (fitted on the train split, {} windows)",
+                                pairs.len()
+                            ),
+                            Some(threshold),
+                        )
+                    }
+                    None => (
+                        "names its top box in every window (no train split with ground-truth samples to fit a threshold on)".to_owned(),
+                        None,
+                    ),
+                }
+            }
+        };
         methods.push(MethodRow {
             method: baseline.name.to_owned(),
             oracle_state: baseline.oracle_state,
             kind: MethodKind::Baseline,
             model_sha256: None,
             operator: None,
-            scenarios: metrics::evaluate(&clips, &results, window_len, FlagRule::Predicted),
+            flag_rule,
+            fitted_threshold,
+            scenarios: scored(&clips, &results, window_len, FlagRule::Predicted),
         });
+    }
+    if !fitted.is_empty() {
+        notes.push(format!(
+            "box rules name their top box above a score threshold fitted on the train split{}: {}",
+            if in_sample {
+                " (the split evaluated here: in-sample)"
+            } else {
+                ""
+            },
+            fitted.join(", ")
+        ));
+    }
+    match ego_motion_row(db, &dataset, &clips, &train, window_len).await {
+        Ok((row, note)) => {
+            notes.push(note);
+            methods.push(row);
+        }
+        Err(e) => notes.push(format!("{EGO_MOTION} left out: {e:#}")),
     }
 
     let mut per_scenario: BTreeMap<Scenario, usize> = BTreeMap::new();
@@ -368,6 +494,228 @@ pub async fn evaluate_with(
                 }
             }),
     })
+}
+
+/// One method's metrics per scenario, each with its clip-bootstrap intervals.
+fn scored(
+    clips: &[Clip],
+    results: &[WindowResult],
+    window_len: u32,
+    rule: FlagRule,
+) -> BTreeMap<Scenario, Metrics> {
+    metrics::evaluate_per_clip(clips, results, window_len, rule)
+        .into_iter()
+        .map(|(scenario, per_clip)| {
+            (
+                scenario,
+                bootstrap::with_intervals(&per_clip, bootstrap::RESAMPLES, bootstrap::SEED),
+            )
+        })
+        .collect()
+}
+
+/// Is this window a ground-truth sample (docs/metrics.md, "Sample")?
+fn is_sample(clip: &Clip, window: WindowRef) -> bool {
+    !clip.risk_objects.is_empty()
+        && metrics::is_stop_window(clip, window)
+        && !clip.risk_boxes_at(window.end_frame).is_empty()
+}
+
+/// `(top score, is a ground-truth sample)` for every window of `clips` with a candidate: what
+/// a box rule's naming threshold is fitted on.
+fn naming_pairs(
+    clips: &[Clip],
+    window_len: u32,
+    image: ImageSize,
+    run: BaselineFn,
+) -> Vec<(f64, bool)> {
+    clips
+        .iter()
+        .flat_map(|clip| {
+            metrics::windows(clip, window_len).filter_map(move |w| {
+                let result = run(clip, image, w);
+                let top = result
+                    .scores
+                    .iter()
+                    .map(|s| f64::from(s.p_go_removed))
+                    .fold(None, |best: Option<f64>, s| {
+                        Some(best.map_or(s, |b| b.max(s)))
+                    })?;
+                Some((top, is_sample(clip, w)))
+            })
+        })
+        .collect()
+}
+
+/// Motion profiles already read or computed in this process, by (data set content hash,
+/// clip): the API recomputes its table whenever a label changes, and this spares even the
+/// store's read. Behind it, the store ([`db::motion`]) keeps them across processes.
+type MotionKey = (String, ClipId);
+static MOTION_PROFILES: std::sync::LazyLock<
+    moka::sync::Cache<MotionKey, std::sync::Arc<db::motion::Profile>>,
+> = std::sync::LazyLock::new(|| moka::sync::Cache::new(20_000));
+
+/// The motion profile of every clip, by clip id: from this process's cache, else from the
+/// store, else computed (in parallel, off the async runtime) and then stored, all computed
+/// ones in one transaction. A stored profile whose length is not the clip's frame count is
+/// computed again.
+async fn motion_profiles(
+    db: &Db,
+    dataset: &db::datasets::DatasetRow,
+    clips: &[&Clip],
+) -> anyhow::Result<HashMap<ClipId, std::sync::Arc<db::motion::Profile>>> {
+    let key = |clip: &Clip| (dataset.content_hash.clone(), clip.id.clone());
+    let mut found = HashMap::new();
+    let mut missing: Vec<&Clip> = Vec::new();
+    for clip in clips {
+        match MOTION_PROFILES.get(&key(clip)) {
+            Some(profile) => {
+                found.insert(clip.id.clone(), profile);
+            }
+            None => missing.push(clip),
+        }
+    }
+    if missing.is_empty() {
+        return Ok(found);
+    }
+    let algorithm = ego_motion::algorithm();
+    let mut stored = db::motion::profiles(db.pool(), &dataset.content_hash, &algorithm).await?;
+    let mut jobs: Vec<(ClipId, Vec<std::path::PathBuf>)> = Vec::new();
+    for clip in missing {
+        match stored.remove(&clip.id) {
+            Some(profile) if profile.len() == clip.frames.len() => {
+                let profile = std::sync::Arc::new(profile);
+                MOTION_PROFILES.insert(key(clip), profile.clone());
+                found.insert(clip.id.clone(), profile);
+            }
+            _ => {
+                let dir = causeway_core::io::clip_dir(&dataset.root, &clip.id);
+                jobs.push((
+                    clip.id.clone(),
+                    clip.frames.iter().map(|f| dir.join(&f.image)).collect(),
+                ));
+            }
+        }
+    }
+    if jobs.is_empty() {
+        return Ok(found);
+    }
+    let computed: Vec<(ClipId, db::motion::Profile)> = tokio::task::spawn_blocking(move || {
+        use rayon::prelude::*;
+        jobs.into_par_iter()
+            .map(|(id, paths)| Ok((id, ego_motion::motion_profile_of(&paths)?)))
+            .collect::<anyhow::Result<Vec<_>>>()
+    })
+    .await
+    .context("the ego-motion worker failed")??;
+    // A store that cannot be written (read-only, full) costs the next process the same
+    // computation again, but this table is still right: said, not fatal.
+    if let Err(e) = db::motion::store(db.pool(), &dataset.content_hash, &algorithm, &computed).await
+    {
+        tracing::warn!("ego-motion profiles not stored: {e:#}");
+    }
+    for (id, profile) in computed {
+        let profile = std::sync::Arc::new(profile);
+        MOTION_PROFILES.insert((dataset.content_hash.clone(), id.clone()), profile.clone());
+        found.insert(id, profile);
+    }
+    Ok(found)
+}
+
+/// The ego-motion go/stop rule's row and the note that says its fitted threshold.
+async fn ego_motion_row(
+    db: &Db,
+    dataset: &db::datasets::DatasetRow,
+    clips: &[Clip],
+    train: &[Clip],
+    window_len: u32,
+) -> anyhow::Result<(MethodRow, String)> {
+    anyhow::ensure!(
+        !train.is_empty(),
+        "no labelled train split to fit its threshold on"
+    );
+    let sample = ego_motion::fit_sample(train);
+    // One read (and at most one write) of the store for both sets of clips.
+    let mut wanted: Vec<&Clip> = sample.clone();
+    wanted.extend(
+        clips
+            .iter()
+            .filter(|c| !sample.iter().any(|s| s.id == c.id)),
+    );
+    let profiles = motion_profiles(db, dataset, &wanted).await?;
+    let profile_of = |clip: &Clip| {
+        profiles
+            .get(&clip.id)
+            .cloned()
+            .with_context(|| format!("no motion profile of clip {}", clip.id))
+    };
+    let mut pairs = Vec::new();
+    for clip in &sample {
+        let profile = profile_of(clip)?;
+        for w in metrics::windows(clip, window_len) {
+            let behaviour = clip
+                .frames
+                .get(w.end_frame as usize)
+                .and_then(|f| f.behaviour);
+            if let (Some(m), Some(b)) = (ego_motion::window_motion(&profile, w), behaviour) {
+                pairs.push((f64::from(m), b == causeway_core::Behaviour::Go));
+            }
+        }
+    }
+    let threshold = fit::fit_threshold(&pairs, fit::Objective::Accuracy)
+        .context("the train split has no window with go/stop and two frames to compare")?
+        as f32;
+    let train_accuracy = pairs
+        .iter()
+        .filter(|(m, go)| (*m > f64::from(threshold)) == *go)
+        .count() as f64
+        / pairs.len() as f64;
+    let mut results: Vec<WindowResult> = Vec::new();
+    for clip in clips {
+        let profile = profile_of(clip)?;
+        results.extend(metrics::windows(clip, window_len).filter_map(|w| {
+            ego_motion::go_stop(clip, w, ego_motion::window_motion(&profile, w), threshold)
+        }));
+    }
+    let fitted_on = if sample.len() == train.len() {
+        format!("the train split, {} windows", pairs.len())
+    } else {
+        format!(
+            "{} of the train split's {} clips, {} windows",
+            sample.len(),
+            train.len(),
+            pairs.len()
+        )
+    };
+    let flag_rule = format!(
+        "names no object; says go when the horizon band expands by more than {threshold:.3} from the previous frame (fitted on {fitted_on})"
+    );
+    let note = format!(
+        "{EGO_MOTION}: go when the frame's expansion from the previous one in rows {:.0}-{:.0} % of the image is above {threshold:.3}, fitted on {fitted_on} ({:.1} % right there); frames only, no object, no speed",
+        ego_motion::BAND.0 * 100.0,
+        ego_motion::BAND.1 * 100.0,
+        train_accuracy * 100.0
+    );
+    Ok((
+        MethodRow {
+            method: EGO_MOTION.to_owned(),
+            kind: MethodKind::Baseline,
+            oracle_state: false,
+            model_sha256: None,
+            operator: None,
+            flag_rule,
+            fitted_threshold: Some(f64::from(threshold)),
+            scenarios: scored(
+                clips,
+                &results,
+                window_len,
+                FlagRule::GoStop {
+                    threshold: ego_motion::P_GO_THRESHOLD,
+                },
+            ),
+        },
+        note,
+    ))
 }
 
 /// The window length of the selected stored results: the only one there is, or an error

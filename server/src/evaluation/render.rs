@@ -3,7 +3,11 @@
 //! RiskBench's tables put methods in rows too). Percentages with one decimal; `—` where a
 //! metric is undefined for that scenario (e.g. FA where the ego stops for an object). The
 //! causal contrast (`dP risk`, `dP other`: mean ΔP(go) for removing a risk object and a
-//! non-risk object) is in P(go) units with a sign, three decimals.
+//! non-risk object) is in P(go) units with a sign, three decimals. Every value is followed by
+//! its clip-bootstrap 95 % interval, `55.0 [41.2–68.9]` (cells are at least two spaces apart,
+//! so a line splits into its cells on double spaces); `clips` is the number of clips behind the line. `coverage` is
+//! the share of samples where the method named an object (the rest are abstentions, which Acc
+//! still ranks by the method's fallback scores).
 
 use causeway_core::metrics::Metrics;
 
@@ -25,6 +29,26 @@ fn delta(value: Option<f64>) -> String {
     value.map_or_else(|| "—".to_owned(), |v| format!("{v:+.3}"))
 }
 
+/// A percentage with its interval, `55.0 [41.2–68.9]`.
+fn percent_ci(value: Option<f64>, ci: Option<[f64; 2]>) -> String {
+    match (value, ci) {
+        (Some(_), Some([lo, hi])) => {
+            format!("{} [{:.1}–{:.1}]", percent(value), lo * 100.0, hi * 100.0)
+        }
+        _ => percent(value),
+    }
+}
+
+/// A signed P(go) change with its interval.
+fn delta_ci(value: Option<f64>, ci: Option<[f64; 2]>) -> String {
+    match (value, ci) {
+        (Some(_), Some([lo, hi])) => {
+            format!("{} [{lo:+.3}–{hi:+.3}]", delta(value))
+        }
+        _ => delta(value),
+    }
+}
+
 /// The cells of every line, header first.
 pub fn cells(table: &Table) -> Vec<Vec<String>> {
     let mut header: Vec<String> = COLUMNS.iter().map(|s| (*s).to_owned()).collect();
@@ -42,43 +66,79 @@ pub fn cells(table: &Table) -> Vec<Vec<String>> {
             } else {
                 method.method.clone()
             };
-            lines.push(line(
-                scenario.as_str(),
-                &name,
-                table.clips.get(scenario).copied().unwrap_or(0),
-                m,
-            ));
+            lines.push(line(scenario.as_str(), &name, m));
         }
     }
     lines
 }
 
-fn line(scenario: &str, method: &str, clips: usize, m: &Metrics) -> Vec<String> {
+fn line(scenario: &str, method: &str, m: &Metrics) -> Vec<String> {
+    let ci = &m.ci95;
     vec![
         scenario.to_owned(),
         method.to_owned(),
-        clips.to_string(),
+        m.clips.to_string(),
         m.counts.samples.to_string(),
-        percent(m.coverage),
-        percent(m.acc_50),
-        percent(m.acc_75),
-        percent(m.macc),
-        percent(m.f1),
-        percent(m.false_alarm),
-        percent(m.faithfulness),
-        percent(m.go_stop_accuracy),
-        delta(m.d_risk),
-        delta(m.d_nonrisk),
+        percent_ci(m.coverage, ci.coverage),
+        percent_ci(m.acc_50, ci.acc_50),
+        percent_ci(m.acc_75, ci.acc_75),
+        percent_ci(m.macc, ci.macc),
+        percent_ci(m.f1, ci.f1),
+        percent_ci(m.false_alarm, ci.false_alarm),
+        percent_ci(m.faithfulness, ci.faithfulness),
+        percent_ci(m.go_stop_accuracy, ci.go_stop_accuracy),
+        delta_ci(m.d_risk, ci.d_risk),
+        delta_ci(m.d_nonrisk, ci.d_nonrisk),
     ]
+}
+
+/// Go/stop accuracy of every method that has one, side by side per scenario: the driving
+/// model beside the frames-only ego-motion rule it must beat.
+pub fn go_stop_cells(table: &Table) -> Option<Vec<Vec<String>>> {
+    let methods: Vec<&super::MethodRow> = table
+        .methods
+        .iter()
+        .filter(|m| m.scenarios.values().any(|s| s.go_stop_accuracy.is_some()))
+        .collect();
+    if methods.is_empty() {
+        return None;
+    }
+    let mut header = vec!["scenario".to_owned()];
+    header.extend(methods.iter().map(|m| m.method.clone()));
+    let mut lines = vec![header];
+    for scenario in &table.scenarios {
+        let mut line = vec![scenario.as_str().to_owned()];
+        for method in &methods {
+            let m = method.scenarios.get(scenario);
+            line.push(percent_ci(
+                m.and_then(|m| m.go_stop_accuracy),
+                m.and_then(|m| m.ci95.go_stop_accuracy),
+            ));
+        }
+        lines.push(line);
+    }
+    Some(lines)
+}
+
+/// Each method's flag rule, one line each (docs/metrics.md: one rule, per-method thresholds).
+fn flag_rules(table: &Table) -> Vec<String> {
+    table
+        .methods
+        .iter()
+        .filter(|m| !m.flag_rule.is_empty())
+        .map(|m| format!("{}: {}", m.method, m.flag_rule))
+        .collect()
 }
 
 fn caption(table: &Table) -> String {
     format!(
-        "data set {:?}, {} split, T = {}, threshold {}; metrics in %",
+        "data set {:?}, {} split, T = {}, threshold {}; metrics in %, each with its 95 % interval from {} clip-bootstrap resamples (seed {})",
         table.dataset,
         crate::db::enum_text(&table.split).unwrap_or_default(),
         table.window_len,
-        table.threshold
+        table.threshold,
+        super::bootstrap::RESAMPLES,
+        super::bootstrap::SEED
     )
 }
 
@@ -94,6 +154,17 @@ pub fn text(table: &Table) -> String {
     }
     for note in &table.notes {
         out.push_str(&format!("({note})\n"));
+    }
+    if let Some(lines) = go_stop_cells(table) {
+        out.push_str("\ngo/stop accuracy, % (the ego-motion rule reads the frames only)\n");
+        out.push_str(&aligned(&lines, 1));
+    }
+    let rules = flag_rules(table);
+    if !rules.is_empty() {
+        out.push_str("\nwhen each method names an object (its flag rule; docs/metrics.md):\n");
+        for rule in rules {
+            out.push_str(&format!("  {rule}\n"));
+        }
     }
     if let Some(lines) = tracking_cells(table) {
         out.push_str(&format!("\n{}\n", tracking_caption(table)));
@@ -280,6 +351,17 @@ pub fn markdown(table: &Table) -> String {
     out.push_str(&markdown_lines(&cells(table), 2));
     for note in &table.notes {
         out.push_str(&format!("\n({note})\n"));
+    }
+    if let Some(lines) = go_stop_cells(table) {
+        out.push_str("\ngo/stop accuracy, % (the ego-motion rule reads the frames only)\n\n");
+        out.push_str(&markdown_lines(&lines, 1));
+    }
+    let rules = flag_rules(table);
+    if !rules.is_empty() {
+        out.push_str("\nWhen each method names an object (its flag rule; docs/metrics.md):\n\n");
+        for rule in rules {
+            out.push_str(&format!("- {rule}\n"));
+        }
     }
     if let Some(lines) = tracking_cells(table) {
         out.push_str(&format!("\n{}\n\n", tracking_caption(table)));

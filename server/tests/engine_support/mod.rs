@@ -45,6 +45,11 @@ pub fn pixel_attention_model() -> PathBuf {
     shipped("causeway-synth-v2-pixel.onnx", "pixel-attention model")
 }
 
+/// The shipped box-only learned baseline (issue 24): the contract's inputs, boxes read only.
+pub fn boxes_only_model() -> PathBuf {
+    shipped("causeway-synth-v2-boxes.onnx", "box-only model")
+}
+
 /// The ONNX Runtime library, or a failure that says how to install it.
 pub fn runtime() -> Runtime {
     match Runtime::load_default() {

@@ -7,9 +7,9 @@
 mod models;
 mod scene;
 
-pub use models::{BRAKE_LAMP, LAMP_RADIUS_M};
+pub use models::{BRAKE_LAMP, LAMP_RADIUS_M, TURN_SIGNAL};
 pub(crate) use scene::segment_hits_rect;
-pub use scene::{Owner, Scene, build_scene};
+pub use scene::{Owner, Scene, brake_lamps_lit, build_scene};
 
 use tiny_skia::{
     Color, FillRule, GradientStop, LinearGradient, Paint, PathBuilder, Pixmap, Point, Shader,

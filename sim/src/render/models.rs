@@ -242,6 +242,40 @@ pub(crate) fn vehicle(
             );
         }
     }
+    if a.turn_signal {
+        // The left turn signal (benchmark v3's cue of a driver about to pull out): a lamp at
+        // the left-front corner and a repeater along the left flank, both self-luminous and
+        // enlarged like brake lamps, so they read at the model's input size. Hazard lights are
+        // both rear corners; this is one side, front and flank.
+        let (fx, fy) = (p.x + c * l / 2.0, p.y + s * l / 2.0);
+        if proj.faces_camera([fx, fy, 0.5], fwd) {
+            let off = w / 2.0 - 0.22;
+            let q = face_rect(
+                fx + left[0] * off,
+                fy + left[1] * off,
+                left,
+                fwd,
+                0.22,
+                body_top - 0.34,
+                body_top - 0.04,
+            );
+            proj.push_poly(&mut out, &q, TURN_SIGNAL, 1.0);
+        }
+        let (sx, sy) = (p.x + left[0] * w / 2.0, p.y + left[1] * w / 2.0);
+        if proj.faces_camera([sx, sy, 0.5], left) {
+            let along = l / 2.0 - 0.55;
+            let q = face_rect(
+                sx + fwd[0] * along,
+                sy + fwd[1] * along,
+                fwd,
+                left,
+                0.4,
+                body_top - 0.3,
+                body_top - 0.04,
+            );
+            proj.push_poly(&mut out, &q, TURN_SIGNAL, 1.0);
+        }
+    }
     if a.kind == Kind::Bus {
         // A window band along the sides and the windscreen.
         for side in [1.0, -1.0] {
@@ -324,19 +358,58 @@ pub(crate) fn pedestrian(
         let col = a.colour2;
         proj.push_box(&mut out, &leg, p.heading, dist, |_| col);
     }
+    // Which way the camera sees them: > 0 from behind, < 0 from the front, ~0 side-on.
+    let (ex, ey) = (p.x - proj.eye[0], p.y - proj.eye[1]);
+    let seen_from_behind = (ex * c + ey * s) / (ex * ex + ey * ey).sqrt().max(1e-6);
+    let backpack = |out: &mut Vec<Shape>| {
+        // Benchmark v3's facing cue: a backpack in a colour unlike the top, on the back
+        // (drawn before the torso when the camera sees the front, so the torso hides it).
+        let (bx, by) = (p.x - 0.2 * c, p.y - 0.2 * s);
+        let pack = box_corners(bx, by, p.heading, 0.18, a.width * 0.7, 0.5 * h, 0.8 * h);
+        let col = [
+            1.0 - a.colour[0],
+            1.0 - a.colour[1] * 0.8,
+            1.0 - a.colour[2],
+        ];
+        proj.push_box(out, &pack, p.heading, dist, |_| col);
+    };
+    if a.facing_cue && seen_from_behind < 0.0 {
+        backpack(&mut out);
+    }
     let torso = box_corners(p.x, p.y, p.heading, 0.27, a.width * 0.78, leg_h, 0.83 * h);
     let col = a.colour;
     proj.push_box(&mut out, &torso, p.heading, dist, |_| col);
+    if a.facing_cue && seen_from_behind >= 0.0 {
+        backpack(&mut out);
+    }
     let head_c = proj.cam.to_cam(proj.pose, [p.x, p.y, 0.91 * h]);
     if head_c[2] > crate::camera::NEAR_M {
         let (u, v) = proj.cam.project(head_c);
         let r = 0.075 * h * proj.cam.fy / head_c[2];
         let skin = proj.haze(proj.light.shade(a.skin, [0.0, 0.0, 0.6]), dist);
+        let hair = proj.haze(proj.light.shade([0.12, 0.09, 0.07], [0.0, 0.0, 0.6]), dist);
+        let face = if a.facing_cue && seen_from_behind > 0.5 {
+            hair // the back of the head
+        } else {
+            skin
+        };
         out.push(Shape::Circle {
             c: (u as f32, v as f32),
             r: r as f32,
-            colour: skin,
+            colour: face,
         });
+        if a.facing_cue && seen_from_behind.abs() <= 0.5 {
+            // Side-on: hair over the back half of the head.
+            let (bu, _) = proj.cam.project(
+                proj.cam
+                    .to_cam(proj.pose, [p.x - 0.06 * c, p.y - 0.06 * s, 0.92 * h]),
+            );
+            out.push(Shape::Circle {
+                c: (bu as f32, v as f32 - 0.15 * r as f32),
+                r: (0.8 * r) as f32,
+                colour: hair,
+            });
+        }
     }
     let hull_box = box_corners(p.x, p.y, p.heading, 0.4, a.width, 0.0, h);
     (out, proj.box_hull(&hull_box))
@@ -481,6 +554,8 @@ pub(crate) fn tree(proj: &Proj, t: &Tree) -> (Vec<Shape>, Vec<(f64, f64)>) {
 
 /// A lit brake lamp.
 pub const BRAKE_LAMP: [f32; 3] = [1.0, 0.08, 0.06];
+/// A lit turn signal (amber).
+pub const TURN_SIGNAL: [f32; 3] = [1.0, 0.62, 0.04];
 
 /// Radius of a signal lamp, metres.
 pub const LAMP_RADIUS_M: f64 = 0.15;

@@ -6,7 +6,7 @@
 //! hidden when the camera→item ground segment crosses the building's footprint) and before
 //! everything else. Buildings that hide nothing are drawn first, far-to-near.
 
-use crate::agents::{Agent, Kind};
+use crate::agents::{Agent, Kind, Lamps};
 use crate::appearance::Rgb;
 use crate::camera::{CameraModel, MountPose};
 use crate::render::models::{self, Proj};
@@ -228,14 +228,7 @@ pub fn build_scene(
             }
             Kind::Cyclist => models::cyclist(&proj, a, p),
             _ => {
-                // Brake lights: decelerating, or standing after having driven (in traffic,
-                // not parked).
-                let before = a.trajectory.at(step.saturating_sub(1));
-                let braking = before.speed - p.speed > 0.01
-                    || (p.speed < 0.05
-                        && a.trajectory.poses[..step.min(a.trajectory.poses.len())]
-                            .iter()
-                            .any(|q| q.speed > 0.5));
+                let braking = brake_lamps_lit(a, step);
                 models::vehicle(&proj, a, p, braking)
             }
         };
@@ -337,5 +330,25 @@ pub fn build_scene(
         horizon_v: cam.horizon_v(),
         ground,
         items,
+    }
+}
+
+/// Are vehicle `a`'s brake lamps lit at planner step `step`? By its [`Lamps`] rule:
+/// decelerating, or standing — after having driven (v2), always with a driver (v3) — and
+/// never when parked (v3). One function for the renderer and the tests' lamp-only rule.
+pub fn brake_lamps_lit(a: &Agent, step: usize) -> bool {
+    let p = a.trajectory.at(step);
+    let before = a.trajectory.at(step.saturating_sub(1));
+    let decelerating = before.speed - p.speed > 0.01;
+    match a.lamps {
+        Lamps::Parked => false,
+        Lamps::Driver => decelerating || p.speed < 0.05,
+        Lamps::AfterDriving => {
+            decelerating
+                || (p.speed < 0.05
+                    && a.trajectory.poses[..step.min(a.trajectory.poses.len())]
+                        .iter()
+                        .any(|q| q.speed > 0.5))
+        }
     }
 }

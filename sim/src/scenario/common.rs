@@ -84,6 +84,19 @@ impl<'a> Builder<'a> {
         }
     }
 
+    /// Is this a benchmark v3 scene? v2 scenes draw exactly what they drew before v3 (the
+    /// same random numbers in the same order), so the embedded default stays byte-identical.
+    pub fn v3(&self) -> bool {
+        self.cfg.generation == crate::config::Generation::V3
+    }
+
+    /// Marks vehicle `idx` as parked (no driver): under v3 its brake lamps stay dark.
+    pub fn park(&mut self, idx: usize) {
+        if self.v3() {
+            self.agents[idx].lamps = crate::agents::Lamps::Parked;
+        }
+    }
+
     pub fn v0(&self) -> f64 {
         self.ego.desired_speed
     }
@@ -221,6 +234,13 @@ impl<'a> Builder<'a> {
             skin,
             gait_phase,
             hazard_lights: false,
+            lamps: if self.v3() {
+                crate::agents::Lamps::Driver
+            } else {
+                crate::agents::Lamps::AfterDriving
+            },
+            turn_signal: false,
+            facing_cue: self.v3() && kind.is_pedestrian(),
             trajectory: motion.sample(self.dt, self.steps),
             reaction: crate::agents::Reaction::Scripted,
         });
@@ -570,6 +590,7 @@ impl<'a> Builder<'a> {
                 Motion::stationary(x, y, heading).sample(self.dt, self.steps);
             // Hazard lights must not give the double-parked cause away.
             self.agents[idx].hazard_lights = self.chance(0.15);
+            self.park(idx);
         }
         // Cars waiting on the cross street, at most one per free approach.
         if let Some(i) = world.intersection {
@@ -736,13 +757,21 @@ impl Builder<'_> {
 
     /// A pedestrian standing at the kerb of crosswalk `c` who does not mean to cross: facing
     /// along the sidewalk (waiting for someone), the same place as a waiting crosser.
+    /// Under v3 the loiterer is drawn exactly as a waiting crosser is (an adult, the same
+    /// stretch of kerb), so only the heading tells them apart.
     pub fn kerb_loiterer(&mut self, c: Crosswalk, right_side: bool) -> usize {
         let hr = self.road.half_road();
         let side = if right_side { -1.0 } else { 1.0 };
-        let x = self.uniform(c.x0 + 0.3, c.x1 - 0.3);
-        let y = side * (hr + self.uniform(0.3, 0.8));
+        let (inset, out) = if self.v3() {
+            (0.5, (0.3, 0.7))
+        } else {
+            (0.3, (0.3, 0.8))
+        };
+        let x = self.uniform(c.x0 + inset, c.x1 - inset);
+        let y = side * (hr + self.uniform(out.0, out.1));
         let heading = if self.chance(0.5) { 0.0 } else { PI } + self.uniform(-0.3, 0.3);
-        self.add_pedestrian(None, Motion::stationary(x, y, heading), Role::Distractor)
+        let child = if self.v3() { Some(false) } else { None };
+        self.add_pedestrian(child, Motion::stationary(x, y, heading), Role::Distractor)
     }
 
     /// A car from the ego's left on the cross street at `xi` (it must give way) on a

@@ -3,7 +3,8 @@
 //! and waits behind it. The cars of the queue are in-lane vehicles too, but hidden behind
 //! the lead and never what the ego reacts to. A pedestrian may stand on the roadway in the
 //! parking strip, off the ego's path. A fifth of the clips have a cyclist riding ahead in
-//! the lane instead: the ego catches up, brakes and follows it.
+//! the lane instead: the ego catches up, brakes and follows it. Benchmark v3 adds cars
+//! standing in the oncoming lane, lit like every vehicle with a driver.
 
 use crate::agents::{Kind, Motion, Role, SpeedPhase};
 use crate::scenario::Intent;
@@ -82,7 +83,32 @@ pub(crate) fn build(b: &mut Builder) {
         b.roadway_bystander(&world, at, at + 4.0);
     }
     b.intent = Intent::Object(idx);
-    b.add_distractors(&world, &Distractors::default());
+    let mut keep_clear = None;
+    if b.v3() {
+        // Benchmark v3: traffic stands the other way too — one or two cars waiting in the
+        // oncoming lane around where the lead comes to rest, a driver at each wheel and so
+        // brake lamps lit (the one lamp rule), off the ego's path.
+        let rest = x0 + speed * brake_at + speed * speed / (2.0 * decel);
+        let mut front = rest - b.uniform(5.0, 15.0);
+        for _ in 0..b.rng_range(1, 2) {
+            let k = b.distractor_vehicle_kind();
+            let q = b.add_vehicle(k, Motion::stationary(0.0, 0.0, 0.0), Role::Distractor);
+            let ql = b.agents[q].length;
+            let cx = front + ql / 2.0;
+            let y = b.road.oncoming_lane_y() + b.uniform(-0.2, 0.2);
+            b.agents[q].trajectory =
+                Motion::stationary(cx, y, std::f64::consts::PI).sample(b.dt, b.steps);
+            front = cx + ql / 2.0 + b.uniform(2.0, 3.5);
+        }
+        keep_clear = Some(((rest - 20.0, front + 10.0), (0.0, 30.0)));
+    }
+    b.add_distractors(
+        &world,
+        &Distractors {
+            oncoming_keep_clear: keep_clear,
+            ..Distractors::default()
+        },
+    );
     b.world = Some(world);
 }
 

@@ -15,7 +15,8 @@
 //!
 //! Any variant may add a pedestrian on the roadway who crossed the same zebra earlier and is
 //! past the ego's lane (slowly walking on through the oncoming lane): same place, same
-//! category, not a cause.
+//! category, not a cause. Benchmark v3 adds same-place twins to every variant
+//! ([`same_place_twins`]).
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -176,6 +177,7 @@ pub(crate) fn build(b: &mut Builder) {
         let van_y = -hr + w / 2.0 + 0.15;
         b.agents[van].trajectory =
             Motion::stationary(van_front - l / 2.0, van_y, 0.0).sample(b.dt, b.steps);
+        b.park(van);
         let speed = b.uniform(1.3, 1.8);
         let x = van_front + b.uniform(0.5, 0.9);
         // The ego's front is 13–22 m short of the pedestrian's path when they enter it.
@@ -203,7 +205,7 @@ pub(crate) fn build(b: &mut Builder) {
         )
     };
     b.intent = Intent::Object(cause);
-    bystanders(b, cw);
+    bystanders(b, cw, true);
 }
 
 /// The chain: the ego follows the lead in its lane at a steady speed below its own desired
@@ -242,13 +244,14 @@ fn chain(b: &mut Builder) {
     );
     lead_stopping_for(b, walker, gap, speed);
     b.intent = Intent::Object(walker);
-    bystanders(b, cw);
+    bystanders(b, cw, false);
 }
 
 /// Same-role distractors around the zebra, then the street's usual ones.
-fn bystanders(b: &mut Builder, cw: Crosswalk) {
+fn bystanders(b: &mut Builder, cw: Crosswalk, late_crosser: bool) {
     let world = b.world.take().expect("crosswalk_world sets the world");
-    if b.chance(0.6) {
+    let v3 = b.v3();
+    if b.chance(if v3 { 0.9 } else { 0.6 }) {
         // A pedestrian who crossed the same zebra earlier, from the right, slowly: past the
         // ego's lane long before the ego is near, still on the roadway while it waits.
         let hr = b.road.half_road();
@@ -261,7 +264,7 @@ fn bystanders(b: &mut Builder, cw: Crosswalk) {
         let m = b.walker(x, -hr - 0.5, FRAC_PI_2, speed, start, 2.0 * hr + 1.2);
         b.add_pedestrian(None, m, Role::Distractor);
     }
-    if b.chance(0.5) {
+    if b.chance(if v3 { 0.8 } else { 0.5 }) {
         // Someone standing in the street at the zebra's near edge, facing along the road
         // (stepped off the kerb, talking on the phone): on the roadway, in front of the
         // waiting ego, not crossing.
@@ -275,6 +278,9 @@ fn bystanders(b: &mut Builder, cw: Crosswalk) {
         };
         b.add_pedestrian(None, Motion::stationary(x, y, heading), Role::Distractor);
     }
+    if v3 {
+        same_place_twins(b, cw, late_crosser);
+    }
     b.add_distractors(
         &world,
         &Distractors {
@@ -283,4 +289,34 @@ fn bystanders(b: &mut Builder, cw: Crosswalk) {
         },
     );
     b.world = Some(world);
+}
+
+/// Benchmark v3's same-place twins of the cause, in every variant: a pedestrian at the same
+/// zebra's kerb facing along the sidewalk (a waiting crosser faces the road: the pixels tell
+/// them apart, the box does not), and — except in the chain, whose ego is slower — a
+/// pedestrian who steps onto the zebra from the far kerb while the ego waits, so late that
+/// without the cause the ego would have been through before they came: on the zebra where a
+/// crossing cause walks, not a cause.
+fn same_place_twins(b: &mut Builder, cw: Crosswalk, late_crosser: bool) {
+    let right = b.chance(0.5);
+    b.kerb_loiterer(cw, right);
+    if late_crosser && b.chance(0.8) {
+        let t_free_clear = (cw.x1 + crate::ego::EGO_REAR) / b.v0();
+        // They wait a step back from the kerb, beyond the planner's kerb reach (so not yet
+        // "about to cross"), and reach the kerb only after a free ego has passed the zebra.
+        let t_conflict = t_free_clear + b.uniform(5.5, 7.5);
+        let speed = b.uniform(1.1, 1.5);
+        let x = b.uniform(cw.x0 + 0.4, cw.x1 - 0.4);
+        let step_back = crate::ego::KERB_REACH_M - 0.1;
+        crosser(
+            b,
+            x,
+            false,
+            t_conflict,
+            speed,
+            step_back,
+            Some(false),
+            Role::Distractor,
+        );
+    }
 }

@@ -26,6 +26,7 @@ pub(crate) fn build(b: &mut Builder) {
     b.agents[idx].trajectory = Motion::stationary(x, y, heading).sample(b.dt, b.steps);
     // The same share as cars parked at the curb: hazard lights do not give the cause away.
     b.agents[idx].hazard_lights = b.chance(0.15);
+    b.park(idx);
     if b.chance(0.7) {
         // Double parking happens beside the parked row: a car at the curb just before it.
         let kind = if b.chance(0.8) { Kind::Car } else { Kind::Suv };
@@ -36,6 +37,7 @@ pub(crate) fn build(b: &mut Builder) {
         let cy = -hr + cw / 2.0 + b.uniform(0.1, 0.3);
         b.agents[c].trajectory = Motion::stationary(cx, cy, 0.0).sample(b.dt, b.steps);
         b.agents[c].hazard_lights = b.chance(0.15);
+        b.park(c);
     }
     if b.chance(0.4) {
         let kind = b.distractor_vehicle_kind();
