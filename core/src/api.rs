@@ -150,7 +150,7 @@ pub struct DatasetInfo {
     pub name: String,
     pub clips: u64,
     /// Clips per split.
-    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    #[cfg_attr(feature = "openapi", schema(schema_with = openapi_pairs::split_counts))]
     pub splits: Vec<(Split, u64)>,
     /// The generator that wrote it (`causeway-sim 0.1.0 …`), when the manifest says.
     pub generator: Option<String>,
@@ -300,25 +300,37 @@ pub struct ClipListItem {
     pub thumbnail: String,
 }
 
+// --- Clip names (issue 25: the explorer's URLs name a clip by data set and name) ---------------
+
+/// `GET /api/datasets/{dataset}/clips/{name}`: which store key a clip's name stands for, so a
+/// bookmark of `/clips/{dataset}/{name}` outlives the store's integer keys.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ClipRef {
+    pub id: ClipKey,
+    pub dataset: String,
+    pub clip: ClipId,
+}
+
 /// How many clips of the filtered set (before paging) have each value.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct Facets {
-    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    #[cfg_attr(feature = "openapi", schema(schema_with = openapi_pairs::value_counts))]
     pub scenario: Vec<(String, u64)>,
-    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    #[cfg_attr(feature = "openapi", schema(schema_with = openapi_pairs::value_counts))]
     pub split: Vec<(String, u64)>,
-    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    #[cfg_attr(feature = "openapi", schema(schema_with = openapi_pairs::value_counts))]
     pub cause: Vec<(String, u64)>,
-    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    #[cfg_attr(feature = "openapi", schema(schema_with = openapi_pairs::value_counts))]
     pub verdict: Vec<(String, u64)>,
-    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    #[cfg_attr(feature = "openapi", schema(schema_with = openapi_pairs::value_counts))]
     pub reviewed: Vec<(String, u64)>,
-    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    #[cfg_attr(feature = "openapi", schema(schema_with = openapi_pairs::value_counts))]
     pub bucket: Vec<(String, u64)>,
     /// `labelled` / `needs_label` counts.
     #[serde(default)]
-    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    #[cfg_attr(feature = "openapi", schema(schema_with = openapi_pairs::value_counts))]
     pub labelled: Vec<(String, u64)>,
 }
 
@@ -427,6 +439,31 @@ pub struct ClipResults {
     pub attention: bool,
     pub threshold: f32,
     pub windows: Vec<WindowScores>,
+    /// The clip's verdict under these results, by the clip list's rule (engineer E, issue 25).
+    #[serde(default)]
+    pub judgement: ClipJudgement,
+}
+
+/// How a clip is judged (issue 25): the frame whose window the verdict reads, the verdict and
+/// the margin there — the same values as the clip list's, so the clip view can say why a
+/// clip counts as wrong. Frames are 0-based indices, as everywhere in the API.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ClipJudgement {
+    /// The frame whose window the verdict judges.
+    pub frame: u32,
+    /// The frame the labelled window alone points at (`decision::judged_frame`); differs from
+    /// `frame` when the labelled cause is not visible there and the evaluation table's sample
+    /// rule moved the verdict to the nearest window where it is.
+    pub labelled_frame: u32,
+    /// `false`: nobody said why the driver stopped (no data-set label, no review): no verdict.
+    pub labelled: bool,
+    /// `None` on an unlabelled clip, or where no scored window is a ground-truth sample (the
+    /// labelled cause is never visible in a stop window: the table skips the clip too).
+    pub verdict: Option<Verdict>,
+    pub margin: Option<f32>,
+    /// The abstaining rule's answer in the judged window.
+    pub predicted: Option<TrackId>,
 }
 
 /// `GET /api/clips/{id}`.
@@ -454,7 +491,7 @@ pub struct ClipDetail {
     /// conv-mask); `None` when it has no results for this clip and none could be computed.
     pub results: Option<ClipResults>,
     /// Every model × operator with stored results for this clip.
-    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    #[cfg_attr(feature = "openapi", schema(schema_with = openapi_pairs::models_and_operators))]
     pub available: Vec<(ModelRef, Operator)>,
     /// The model's window length T (frames per window).
     pub window_len: u32,
@@ -738,6 +775,74 @@ pub struct JobList {
     pub jobs: Vec<JobInfo>,
     /// The largest upload the server accepts, in bytes (`causeway serve --max-upload-bytes`).
     pub max_upload_bytes: u64,
+}
+
+// ---- OpenAPI schemas of the two-element arrays (issue 27, engineer A) ----
+
+/// The OpenAPI schemas of the `(value, count)` pairs and `(model, operator)` pairs the API
+/// sends as two-element JSON arrays (serde's encoding of a tuple). utoipa's own tuple schema
+/// closes the array with `items: false`, which is valid OpenAPI 3.1 but which client
+/// generators (openapi-python-client) refuse; `minItems = maxItems = 2` says the same.
+#[cfg(feature = "openapi")]
+mod openapi_pairs {
+    use utoipa::openapi::RefOr;
+    use utoipa::openapi::schema::{
+        Array, ArrayBuilder, KnownFormat, ObjectBuilder, Schema, SchemaFormat, Type,
+    };
+
+    use super::{ModelRef, Operator, Split};
+
+    fn pair(first: RefOr<Schema>, second: RefOr<Schema>) -> RefOr<Schema> {
+        ArrayBuilder::new()
+            .prefix_items([first, second])
+            .min_items(Some(2))
+            .max_items(Some(2))
+            .build()
+            .into()
+    }
+
+    fn count() -> RefOr<Schema> {
+        ObjectBuilder::new()
+            .schema_type(Type::Integer)
+            .format(Some(SchemaFormat::KnownFormat(KnownFormat::Int64)))
+            .minimum(Some(0))
+            .build()
+            .into()
+    }
+
+    /// A type's own schema, inlined: utoipa's `prefix_items` takes no `$ref`.
+    fn inline<T: utoipa::PartialSchema>() -> RefOr<Schema> {
+        T::schema()
+    }
+
+    /// `[[value, clips], …]`: how many clips have each value.
+    pub fn value_counts() -> Array {
+        let value = ObjectBuilder::new().schema_type(Type::String).build();
+        ArrayBuilder::new()
+            .items(pair(value.into(), count()))
+            .description(Some(
+                "`[value, clips]` pairs: how many clips have each value.",
+            ))
+            .build()
+    }
+
+    /// `[[split, clips], …]`.
+    pub fn split_counts() -> Array {
+        ArrayBuilder::new()
+            .items(pair(inline::<Split>(), count()))
+            .description(Some("Clips per split: `[split, clips]` pairs."))
+            .build()
+    }
+
+    /// `[[model, operator], …]`.
+    pub fn models_and_operators() -> Array {
+        ArrayBuilder::new()
+            .items(pair(inline::<ModelRef>(), inline::<Operator>()))
+            .description(Some(
+                "Every model × operator with stored results for this clip: `[model, operator]` pairs.",
+            ))
+            .build()
+    }
 }
 
 #[cfg(test)]

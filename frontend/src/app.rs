@@ -1,70 +1,27 @@
 //! The shell: who is logged in, the header, the `?` overlay, and which page the URL shows.
 //!
-//! Why it is shaped so: the session is loaded once and shared as context ([`Session`]); every
-//! page reads `can_review` from it, so a viewer's screens simply do not render edit controls
-//! (the server refuses the requests anyway). Pages switch on a memo of the path only, so
-//! changing the query (a filter, the frame) never rebuilds a page.
+//! Why it is shaped so: the session lives in [`crate::session`] (loaded once, shared as
+//! context), which every page imports; this shell depends only on the pages, never the other
+//! way round. Pages switch on a memo of the path only, so changing the query (a filter, the
+//! frame) never rebuilds a page.
 
-use causeway_core::api::{Role, SessionInfo};
 use leptos::prelude::*;
 use leptos::task::spawn_local;
 
 use crate::api;
-use crate::route::{self, Page};
-
-/// The logged-in user, shared by every page.
-#[derive(Debug, Clone, Copy)]
-pub struct Session {
-    pub info: RwSignal<Option<SessionInfo>>,
-    pub error: RwSignal<Option<String>>,
-    /// The clip list's last query, for J / K in the clip view.
-    pub last_filter: RwSignal<String>,
-    pub help_open: RwSignal<bool>,
-}
-
-impl Session {
-    pub fn role(&self) -> Option<Role> {
-        self.info.with(|i| i.as_ref().and_then(|i| i.role))
-    }
-    pub fn can_review(&self) -> bool {
-        self.role().is_some_and(Role::can_review)
-    }
-    /// Reloads `GET /api/session` (after login or logout).
-    pub fn reload(self) {
-        spawn_local(self.refresh());
-    }
-
-    /// The same, to await before navigating (else the old, anonymous session would send the
-    /// next page straight back to the login page).
-    pub async fn refresh(self) {
-        match api::get::<SessionInfo>("/api/session").await {
-            Ok(info) => {
-                api::set_csrf_token(&info.csrf_token);
-                self.info.set(Some(info));
-                self.error.set(None);
-            }
-            Err(e) => self.error.set(Some(e.message)),
-        }
-    }
-}
-
-pub fn session() -> Session {
-    expect_context::<Session>()
-}
+use crate::route::{self, ClipRoute, Page};
+use crate::session::{Session, session};
 
 #[component]
 pub fn App() -> impl IntoView {
     let loc = route::provide_location();
-    let session = Session {
-        info: RwSignal::new(None),
-        error: RwSignal::new(None),
-        last_filter: RwSignal::new(String::new()),
-        help_open: RwSignal::new(false),
-    };
+    let session = Session::start();
     provide_context(session);
     session.reload();
 
-    let page = Memo::new(move |_| route::parse_page(&loc.path.get()));
+    // A named clip whose key is known is the keyed page (see `route`): renaming the URL of an
+    // open clip never rebuilds it.
+    let page = Memo::new(move |_| route::resolve_known(route::parse_page(&loc.path.get())));
     // Nobody logged in (and not local mode): every page but the login page sends you there.
     Effect::new(move |_| {
         let anonymous = session
@@ -107,8 +64,12 @@ pub fn App() -> impl IntoView {
                 match page.get() {
                     Page::Overview => view! { <crate::overview::Overview /> }.into_any(),
                     Page::Clips => view! { <crate::clips::ClipsPage /> }.into_any(),
-                    Page::Clip(id) => view! { <crate::clip::ClipView id=id /> }.into_any(),
-                    Page::Present(id) => view! { <crate::present::Presenter id=id /> }.into_any(),
+                    Page::Clip(ClipRoute::Key(id)) => view! { <crate::clip::ClipView id=id /> }.into_any(),
+                    Page::Present(ClipRoute::Key(id)) => view! { <crate::present::Presenter id=id /> }.into_any(),
+                    Page::Clip(ClipRoute::Named { dataset, clip })
+                    | Page::Present(ClipRoute::Named { dataset, clip }) => {
+                        view! { <ResolveClip dataset=dataset clip=clip /> }.into_any()
+                    }
                     Page::Login => view! { <crate::login::LoginPage /> }.into_any(),
                     Page::NotFound => view! {
                         <p class="error">"There is no such page. "<a href="/">"Go to the overview."</a></p>
@@ -120,6 +81,32 @@ pub fn App() -> impl IntoView {
         <Show when=move || session.help_open.get()>
             <KeyboardHelp />
         </Show>
+    }
+}
+
+/// A named clip URL whose key this session does not know yet: asks the server once, then
+/// lets the page switch open the keyed page (issue 25).
+#[component]
+fn ResolveClip(dataset: String, clip: causeway_core::ClipId) -> impl IntoView {
+    let failed = RwSignal::new(None::<String>);
+    let url = route::clip_name_api(&dataset, &clip);
+    spawn_local(async move {
+        match api::get::<causeway_core::api::ClipRef>(&url).await {
+            Ok(r) => {
+                route::remember_clip(r.id, &r.dataset, &r.clip);
+                route::reread_path();
+            }
+            Err(e) => failed.set(Some(e.message)),
+        }
+    });
+    view! {
+        {move || match failed.get() {
+            None => view! { <p class="loading">"Finding the clip…"</p> }.into_any(),
+            Some(message) => view! {
+                <p class="error" data-testid="clip-not-found">{message}" "<a href="/clips">"Back to the clips."</a></p>
+            }
+            .into_any(),
+        }}
     }
 }
 
@@ -183,7 +170,10 @@ fn Header(page: Memo<Page>) -> impl IntoView {
 
 /// Every shortcut, as the `?` key shows it.
 pub const SHORTCUTS: &[(&str, &str)] = &[
-    ("Space", "play / pause"),
+    (
+        "Space",
+        "play / pause (always: a focused checkbox or button never takes it)",
+    ),
     ("← / →  or  , / .  or  D / F", "previous / next frame"),
     ("Shift+← / Shift+→", "jump one window back / forward"),
     ("Home / End", "first / last frame"),
@@ -192,12 +182,16 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
         "the driver stops from / until this frame (or drag the scrubber's handles)",
     ),
     (
-        "1 – 9",
-        "set the n-th object of the window as the risk object (Shift adds it)",
+        "1 – 9, 0, B C I M Q S T V X Y Z",
+        "each object's own key for the whole clip, in the order of the track list (its key is on its row): in label mode it sets the risk object (Shift adds it); outside it, inspects the object and shows a frame where it is visible",
     ),
     (
         "L / P / O / N",
         "no object: traffic light / stop sign / other / nothing",
+    ),
+    (
+        "E",
+        "label mode on / off: in it a click on a box sets the risk object; outside it a click only inspects",
     ),
     ("A", "toggle ambiguous"),
     ("U", "undo the last label change"),

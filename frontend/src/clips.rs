@@ -3,7 +3,13 @@
 //!
 //! Why it is shaped so: the URL's query *is* the filter — the sidebar only rewrites it, and the
 //! list is fetched from `/api/clips?<the same query>` — so a filtered view can be bookmarked
-//! and shared, and J / K in the clip view walk the same list.
+//! and shared, and J / K in the clip view walk the same list. A card's link carries the filter
+//! too (`filter=`, [`crate::session::FILTER_KEY`]), so a reload of the clip keeps "3 of 7".
+//!
+//! Opened without a split, the grid shows the split the model has results for when another
+//! split has none ([`scored_split`]): a reviewer came to see verdicts, not hundreds of "not
+//! scored yet" cards. The choice is written into the URL and said above the grid; clearing the
+//! split filter shows every clip.
 
 use causeway_core::Operator;
 use causeway_core::api::{ClipList, ClipListItem, DatasetInfo, ModelInfo, Verdict};
@@ -11,14 +17,14 @@ use leptos::prelude::*;
 use leptos::task::spawn_local;
 
 use crate::api;
-use crate::app::session;
 use crate::format::{percent, wire, words};
 use crate::route;
+use crate::session::session;
 
 const PAGE: u64 = 48;
 
 /// The query keys the list route understands (anything else in the URL is not sent).
-const FILTER_KEYS: &[&str] = &[
+pub const FILTER_KEYS: &[&str] = &[
     "dataset",
     "split",
     "scenario",
@@ -49,6 +55,35 @@ pub fn queue_query(pairs: &[(String, String)], labelled: Option<&str>) -> String
         out = route::with(&out, "sort", "");
     }
     route::encode_query(&out)
+}
+
+/// The split to open the grid on: the one with the most judged clips (`judged`: split → clips
+/// with a verdict), when some split of `all` (split → clips) has none judged; `None` when
+/// every split has verdicts (nothing to hide) or none has (nothing to prefer). Ties go to
+/// test, then val, then train.
+pub fn scored_split(all: &[(String, u64)], judged: &[(String, u64)]) -> Option<String> {
+    let judged_in = |split: &str| {
+        judged
+            .iter()
+            .filter(|(s, _)| s == split)
+            .map(|(_, n)| *n)
+            .sum::<u64>()
+    };
+    let some_unjudged = all.iter().any(|(s, n)| *n > 0 && judged_in(s) == 0);
+    if !some_unjudged {
+        return None;
+    }
+    let rank = |s: &str| match s {
+        "test" => 0,
+        "val" => 1,
+        "train" => 2,
+        _ => 3,
+    };
+    all.iter()
+        .map(|(s, _)| (judged_in(s), s))
+        .filter(|(n, _)| *n > 0)
+        .max_by(|(na, a), (nb, b)| na.cmp(nb).then(rank(b).cmp(&rank(a))))
+        .map(|(_, s)| s.clone())
 }
 
 pub fn filter_query(pairs: &[(String, String)]) -> String {
@@ -82,6 +117,42 @@ pub fn ClipsPage() -> impl IntoView {
             models.set(m);
         }
     });
+    // Opened with no split, verdict, bucket or queue chosen: find the split with results first
+    // (see `scored_split`), and fetch the list only then (no flash of unscored cards).
+    let opened_with = loc.pairs_untracked();
+    let choose_split = ["split", "labelled", "verdict", "bucket"]
+        .iter()
+        .all(|k| route::get(&opened_with, k).is_none());
+    let ready = RwSignal::new(!choose_split);
+    let auto_split = RwSignal::new(None::<String>);
+    if choose_split {
+        let base = filter_query(&opened_with);
+        spawn_local(async move {
+            let sep = if base.is_empty() { "" } else { "&" };
+            let mut all = Vec::new();
+            let mut judged = Vec::new();
+            if let Ok(l) = api::get::<ClipList>(&format!("/api/clips?{base}{sep}limit=1")).await {
+                all = l.facets.split;
+                for verdict in ["correct", "wrong", "abstained"] {
+                    let url = format!("/api/clips?{base}{sep}verdict={verdict}&limit=1");
+                    if let Ok(l) = api::get::<ClipList>(&url).await {
+                        judged.extend(l.facets.split);
+                    }
+                }
+            }
+            if let Some(split) = scored_split(&all, &judged) {
+                // Still the page it was opened as (the reviewer may have moved on meanwhile).
+                let now = route::location().pairs_untracked();
+                if route::location().path.get_untracked() == "/clips"
+                    && route::get(&now, "split").is_none()
+                {
+                    route::replace_query(&route::with(&now, "split", &split));
+                    let _ = auto_split.try_set(Some(split));
+                }
+            }
+            let _ = ready.try_set(true);
+        });
+    }
     let query = Memo::new(move |_| {
         let pairs = loc.pairs();
         (
@@ -94,6 +165,9 @@ pub fn ClipsPage() -> impl IntoView {
     let generation = StoredValue::new(0u64);
     Effect::new(move |_| {
         crate::upload::imports().track(); // an upload's clips were imported: fetch again
+        if !ready.get() {
+            return;
+        }
         let (filter, offset) = query.get();
         session.last_filter.set(filter.clone());
         generation.update_value(|g| *g += 1);
@@ -115,6 +189,11 @@ pub fn ClipsPage() -> impl IntoView {
             <section class="clip-grid-wrap">
                 <crate::upload::UploadPanel />
                 <QueueTabs list=list />
+                {move || auto_split.get().filter(|s| route::get(&loc.pairs(), "split") == Some(s.as_str())).map(|s| view! {
+                    <p class="hint" data-testid="auto-split">
+                        {format!("Showing split {s}: the split with the model's verdicts (the others are not scored yet). Clear \u{201c}Split\u{201d} on the left to see every clip.")}
+                    </p>
+                })}
                 {move || match list.get() {
                     None => view! { <p class="loading">"Loading clips…"</p> }.into_any(),
                     Some(Err(e)) => view! { <p class="error">{e.message}</p> }.into_any(),
@@ -407,16 +486,22 @@ fn ClipGrid(list: ClipList, offset: u64) -> impl IntoView {
 fn ClipCard(item: ClipListItem) -> impl IntoView {
     let loc = route::location();
     let (class, words_) = verdict_words(item.verdict, item.labelled);
-    let carry: Vec<(String, String)> = loc
-        .pairs_untracked()
-        .into_iter()
+    let pairs = loc.pairs_untracked();
+    let mut carry: Vec<(String, String)> = pairs
+        .iter()
         .filter(|(k, _)| k == "model" || k == "operator")
+        .cloned()
         .collect();
+    // The filter the card was found in, so the clip's "n of m" and J / K survive a reload.
+    carry.push((crate::session::FILTER_KEY.to_owned(), filter_query(&pairs)));
     let q = route::encode_query(&carry);
+    // The clip's named URL (issue 25), its key remembered so the link opens without a lookup.
+    route::remember_clip(item.id, &item.dataset, &item.clip);
+    let path = route::clip_path(item.id, &item.dataset, &item.clip);
     let href = if q.is_empty() {
-        format!("/clips/{}", item.id)
+        path
     } else {
-        format!("/clips/{}?{q}", item.id)
+        format!("{path}?{q}")
     };
     let margin = item
         .margin
@@ -445,12 +530,6 @@ fn ClipCard(item: ClipListItem) -> impl IntoView {
     }
 }
 
-impl route::Location {
-    pub fn pairs_untracked(&self) -> Vec<(String, String)> {
-        route::parse_query(&self.query.get_untracked())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -476,6 +555,41 @@ mod tests {
     fn the_queue_filter_is_one_the_list_route_is_sent() {
         let pairs = route::parse_query("labelled=false&sort=uncertain&frame=3");
         assert_eq!(filter_query(&pairs), "labelled=false&sort=uncertain");
+    }
+
+    #[test]
+    fn the_grid_opens_on_the_split_with_verdicts_only_when_another_has_none() {
+        let all = |v: &[(&str, u64)]| {
+            v.iter()
+                .map(|(s, n)| (s.to_string(), *n))
+                .collect::<Vec<_>>()
+        };
+        // The demo's store: only test was run.
+        assert_eq!(
+            scored_split(
+                &all(&[("test", 106), ("train", 490), ("val", 104)]),
+                &all(&[("test", 60), ("test", 30), ("test", 16)])
+            ),
+            Some("test".into())
+        );
+        // Every split has verdicts: nothing to hide.
+        assert_eq!(
+            scored_split(
+                &all(&[("test", 3), ("val", 2)]),
+                &all(&[("test", 1), ("val", 2)])
+            ),
+            None
+        );
+        // None has: nothing to prefer.
+        assert_eq!(scored_split(&all(&[("test", 3), ("val", 2)]), &[]), None);
+        // Two scored, one not: the one with more verdicts; a tie goes to test.
+        assert_eq!(
+            scored_split(
+                &all(&[("train", 9), ("val", 2), ("test", 2)]),
+                &all(&[("val", 2), ("test", 2)])
+            ),
+            Some("test".into())
+        );
     }
 
     #[test]

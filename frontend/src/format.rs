@@ -1,22 +1,49 @@
 //! Numbers and enum values in words: one place, so every screen writes "12.5 %" the same way.
 
-use causeway_core::Category;
+use causeway_core::{Category, TrackId};
 use serde::Serialize;
 
-/// The Okabe–Ito palette (plus a grey for an eighth track). Its vermillion and bluish green
-/// come last: they are nearest the ground-truth red and prediction green of the paper's
-/// Fig. 3, which are told apart by outline style and tag as well, never by colour alone.
-pub const TRACK_COLOURS: [&str; 8] = [
+/// Track colours: the Okabe–Ito palette first (colour-blind safe), then Kelly's colours of
+/// maximum contrast that are not near them, the ground-truth red or the prediction green —
+/// 22 in all, more than the objects of any clip of the default benchmark's test split (see
+/// the test below), so that no two objects of a clip share a colour. The vermillion and bluish
+/// green of Okabe–Ito come late: they are nearest the ground-truth red and prediction green of
+/// the paper's Fig. 3, which are told apart by outline style and tag as well, never by colour
+/// alone.
+pub const TRACK_COLOURS: [&str; 22] = [
     "#E69F00", "#56B4E9", "#F0E442", "#0072B2", "#CC79A7", "#999999", "#009E73", "#D55E00",
+    "#875692", "#A1CAF1", "#C2B280", "#882D17", "#8DB600", "#E68FAC", "#604E97", "#F99379",
+    "#654522", "#DCD300", "#2B3D26", "#B3446C", "#00A5A5", "#000000",
 ];
 /// Ground-truth risk object (solid outline, "GT" tag).
 pub const GT_RED: &str = "#D62728";
 /// The model's risk object (dashed outline, "pred" tag).
 pub const PRED_GREEN: &str = "#1A9E3A";
 
-/// A track's colour, from its position in the clip's track list (stable within a clip).
-pub fn track_colour(position: usize) -> &'static str {
-    TRACK_COLOURS[position % TRACK_COLOURS.len()]
+/// A track's colour, from its position in the clip's track list (stable within a clip, one
+/// colour per object whatever the frame). Past the palette a colour is made (the golden angle
+/// around the hue circle at two lightnesses), never a repeat: the printed track number is then
+/// the cue that tells such objects apart, but two objects of one view never share a colour.
+pub fn track_colour(position: usize) -> String {
+    match TRACK_COLOURS.get(position) {
+        Some(c) => (*c).to_owned(),
+        None => {
+            let extra = position - TRACK_COLOURS.len();
+            let hue = (extra as f64 * 137.508) % 360.0;
+            let light = if extra.is_multiple_of(2) { 38 } else { 62 };
+            format!("hsl({hue:.1} 70% {light}%)")
+        }
+    }
+}
+
+/// The colour of `track` among the objects of one clip, `ids` in the clip's track-list order
+/// (the one order every panel of the clip view and the presenter colour by).
+pub fn colour_in_clip(ids: impl IntoIterator<Item = TrackId>, track: TrackId) -> String {
+    match ids.into_iter().position(|t| t == track) {
+        Some(position) => track_colour(position),
+        // Not an object of the clip (never drawn): a neutral that no object has.
+        None => "#777777".to_owned(),
+    }
 }
 
 /// A probability as a percentage with at most one decimal: `0.125` → `12.5 %`, `0.91` → `91 %`.
@@ -61,6 +88,56 @@ mod tests {
         assert_eq!(percent(0.125), "12.5 %");
         assert_eq!(percent(0.9134), "91.3 %");
         assert_eq!(metric(None), "–");
+    }
+
+    #[test]
+    fn past_the_palette_every_position_still_gets_its_own_colour() {
+        let colours: std::collections::HashSet<String> = (0..500).map(track_colour).collect();
+        assert_eq!(colours.len(), 500);
+    }
+
+    /// Issue 25: no two objects of one clip share a colour, over the whole test split of the
+    /// embedded default data set (the default benchmark, `causeway demo`'s 700 clips of seed
+    /// 7), read as `causeway simulate` writes it: its labels, without painting a pixel
+    /// (`causeway_sim::clip::label_clip`). The palette alone must cover every clip: a made-up
+    /// colour past it is only the fallback.
+    #[test]
+    fn no_two_objects_of_a_test_clip_of_the_default_benchmark_share_a_colour() {
+        use causeway_sim::{SimConfig, clip, dataset};
+        const DEFAULT_CLIPS: usize = 700;
+        const DEFAULT_SEED: u64 = 7;
+        let config = SimConfig::default();
+        let scenarios = dataset::assign_scenarios(DEFAULT_CLIPS, DEFAULT_SEED, &config);
+        let test = dataset::split(&scenarios).test;
+        assert!(!test.is_empty(), "the default benchmark has no test split");
+        let mut largest = 0;
+        for id in &test {
+            let index = (0..DEFAULT_CLIPS)
+                .find(|&i| clip::clip_id(i) == *id)
+                .unwrap_or_else(|| panic!("test clip {id} is not one of the benchmark's"));
+            let (labelled, _, _) = clip::label_clip(&config, DEFAULT_SEED, index, scenarios[index])
+                .unwrap_or_else(|e| panic!("clip {id}: {e:#}"));
+            let ids: Vec<TrackId> = labelled.tracks.iter().map(|t| t.id).collect();
+            let colours: std::collections::HashSet<String> = ids
+                .iter()
+                .map(|&t| colour_in_clip(ids.iter().copied(), t))
+                .collect();
+            assert_eq!(
+                colours.len(),
+                labelled.tracks.len(),
+                "clip {id}: a colour repeats"
+            );
+            largest = largest.max(labelled.tracks.len());
+        }
+        eprintln!(
+            "default benchmark test split: {} clips, at most {largest} objects in one",
+            test.len()
+        );
+        assert!(
+            largest <= TRACK_COLOURS.len(),
+            "a test clip has {largest} objects, more than the {} colours of the palette",
+            TRACK_COLOURS.len()
+        );
     }
 
     #[test]

@@ -5,8 +5,8 @@ use leptos::prelude::*;
 use leptos::task::spawn_local;
 
 use crate::api;
-use crate::app::session;
 use crate::route;
+use crate::session::session;
 
 #[component]
 pub fn LoginPage() -> impl IntoView {

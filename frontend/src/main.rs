@@ -22,6 +22,7 @@ mod overview;
 mod perception;
 mod present;
 mod route;
+mod session;
 mod upload;
 
 fn main() {

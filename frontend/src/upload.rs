@@ -25,7 +25,7 @@ use wasm_bindgen::closure::Closure;
 use web_sys::{File, ProgressEvent, XmlHttpRequest};
 
 use crate::api;
-use crate::app::session;
+use crate::session::session;
 
 /// How many jobs the panel lists before "show all".
 const SHOWN_JOBS: usize = 4;

@@ -44,10 +44,14 @@ fn judged_window(d: &ClipDetail) -> Option<causeway_core::api::WindowScores> {
     causeway_core::decision::window_for_frame(ws, |w| w.window.end_frame, judged_frame(d)).cloned()
 }
 
+/// The frame the clip's verdict reads, as the server judged it (the clip view opens there).
 fn judged_frame(d: &ClipDetail) -> u32 {
-    causeway_core::decision::judged_frame(d.labelled_window, d.frames.len(), |f| {
-        d.frames.get(f as usize).and_then(|fr| fr.behaviour)
-    })
+    match &d.results {
+        Some(r) => r.judgement.frame,
+        None => causeway_core::decision::judged_frame(d.labelled_window, d.frames.len(), |f| {
+            d.frames.get(f as usize).and_then(|fr| fr.behaviour)
+        }),
+    }
 }
 
 async fn attr_f32(e: &fantoccini::elements::Element, name: &str) -> Result<f32> {
@@ -270,8 +274,9 @@ async fn the_risk_chart_has_one_bar_per_object_and_its_line_at_the_factual_p_go(
             .query()
             .unwrap_or_default()
             .contains(&format!(
+                // `?frame=` counts from 1, as the screen does.
                 "frame={}",
-                (judged_frame(&d) + 1).min(d.frames.len() as u32 - 1)
+                (judged_frame(&d) + 1).min(d.frames.len() as u32 - 1) + 1
             )))
     })?;
     b.press("ArrowLeft", "ArrowLeft", false).await?;
@@ -375,7 +380,9 @@ async fn an_object_the_pixel_baseline_did_not_test_can_still_be_labelled_by_its_
     b.client
         .goto(&format!(
             "{}/clips/{}?{query}&frame={}",
-            server.url, d.id, w.window.end_frame
+            server.url,
+            d.id,
+            w.window.end_frame + 1
         ))
         .await?;
     // The chart keeps a slot for it, says why it has no bar, and the label panel and the
@@ -396,9 +403,31 @@ async fn an_object_the_pixel_baseline_did_not_test_can_still_be_labelled_by_its_
     ))
     .await?;
     b.screenshot("05b-untested").await?;
-    // Its number key comes right after the scored objects' keys.
-    let key = (w.scores.len() + 1).to_string();
-    b.press(&key, &format!("Digit{key}"), false).await?;
+    // Its key is its own for the whole clip, by its place in the clip's track list (1–9, 0,
+    // then free letters); in label mode it sets the risk object.
+    let position = d
+        .tracks
+        .iter()
+        .position(|t| t.id.0 == untested)
+        .context("the untested object is not in the track list")?;
+    let key = match position {
+        0..=8 => (position + 1).to_string(),
+        9 => "0".to_owned(),
+        p => ["b", "c", "i", "m", "q", "s", "t", "v", "x", "y", "z"]
+            .get(p - 10)
+            .context("the object has no key")?
+            .to_string(),
+    };
+    let code = if key.chars().all(|c| c.is_ascii_digit()) {
+        format!("Digit{key}")
+    } else {
+        format!("Key{}", key.to_uppercase())
+    };
+    b.wait_for("[data-testid=label-mode]")
+        .await?
+        .click()
+        .await?;
+    b.press(&key, &code, false).await?;
     label_version_is(&b, 1, "the label is saved as version 1").await?;
     let after: ClipDetail = b.get_json(&format!("/api/clips/{}?{query}", d.id)).await?;
     let risk = after
@@ -421,7 +450,12 @@ async fn a_risk_object_set_by_clicking_a_box_survives_a_reload() -> Result<()> {
     b.log_in(&server, REVIEWER).await?;
     let d = a_clip_with_objects(&b).await?;
     let w = judged_window(&d).context("judged window")?;
-    let url = format!("{}/clips/{}?frame={}", server.url, d.id, w.window.end_frame);
+    let url = format!(
+        "{}/clips/{}?frame={}",
+        server.url,
+        d.id,
+        w.window.end_frame + 1
+    );
     b.client.goto(&url).await?;
     // Pick an object that is not already the data set's risk object, so the change shows.
     let track = w
@@ -431,6 +465,11 @@ async fn a_risk_object_set_by_clicking_a_box_survives_a_reload() -> Result<()> {
         .find(|t| !d.ground_truth.risk_objects.contains(t))
         .unwrap_or(w.scores[0].track);
     b.wait_for(&format!("[data-testid=frame-box][data-track='{track}']"))
+        .await?;
+    // A click on a box labels only in label mode (outside it, it inspects).
+    b.wait_for("[data-testid=label-mode]")
+        .await?
+        .click()
         .await?;
     b.client
         .execute(
@@ -471,7 +510,12 @@ async fn a_stale_edit_from_a_second_browser_session_shows_the_conflict() -> Resu
     second.log_in(&server, REVIEWER2).await?;
     let d = a_clip_with_objects(&first).await?;
     let w = judged_window(&d).context("judged window")?;
-    let url = format!("{}/clips/{}?frame={}", server.url, d.id, w.window.end_frame);
+    let url = format!(
+        "{}/clips/{}?frame={}",
+        server.url,
+        d.id,
+        w.window.end_frame + 1
+    );
     first.client.goto(&url).await?;
     second.client.goto(&url).await?;
     let (a, b2) = (w.scores[0].track.0, w.scores[1].track.0);
@@ -684,7 +728,7 @@ async fn a_tracked_data_set_shows_tracker_ids_its_ground_truth_boxes_and_the_per
     let d = a_tracked_clip(&b, &tracked.name).await?;
     let f = judged_frame(&d);
     b.client
-        .goto(&format!("{}/clips/{}?frame={f}", server.url, d.id))
+        .goto(&format!("{}/clips/{}?frame={}", server.url, d.id, f + 1))
         .await?;
     let provenance = b.text_of("[data-testid=track-provenance]").await?;
     ensure!(

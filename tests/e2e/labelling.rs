@@ -530,10 +530,11 @@ async fn a_reviewer_corrects_the_data_sets_window_with_the_bracket_keys() -> Res
     let (d, w) = found.context("no simulated clip has frames after its labelled window")?;
     b.client
         .goto(&format!(
+            // `?frame=` counts from 1: the frame after the window.
             "{}/clips/{}?frame={}",
             server.url,
             d.id,
-            w.end + 1
+            w.end + 2
         ))
         .await?;
     eventually!("the data set's window is shown", {

@@ -376,13 +376,23 @@ fn make_template() -> Result<Template> {
         None,
     )?;
     run(&bin, &["infer", "--db", &db.to_string_lossy()], None)?;
+    add_accounts(&bin, &db)?;
+    eprintln!(
+        "e2e: data set of {clips} clips simulated, imported and scored in {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+    Ok(Template { data, db })
+}
+
+/// The three test accounts ([`REVIEWER`], [`REVIEWER2`], [`VIEWER`]) in `db`.
+fn add_accounts(bin: &Path, db: &Path) -> Result<()> {
     for (user, role) in [
         (REVIEWER, "reviewer"),
         (REVIEWER2, "reviewer"),
         (VIEWER, "viewer"),
     ] {
         run(
-            &bin,
+            bin,
             &[
                 "user",
                 "add",
@@ -395,11 +405,36 @@ fn make_template() -> Result<Template> {
             Some(&format!("{}\n", password(user))),
         )?;
     }
-    eprintln!(
-        "e2e: data set of {clips} clips simulated, imported and scored in {:.1} s",
-        started.elapsed().as_secs_f64()
-    );
-    Ok(Template { data, db })
+    Ok(())
+}
+
+/// The template's simulated data set in a fresh database scored on its test split only, as
+/// the demo's store is: the train and val splits have no result of any model. Made once per
+/// process, from [`template_db`]'s simulation.
+pub fn partly_scored_template_db() -> Result<PathBuf> {
+    static DB: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+    DB.get_or_init(|| make_partly_scored_template().map_err(|e| format!("{e:#}")))
+        .clone()
+        .map_err(|e| anyhow!(e))
+}
+
+fn make_partly_scored_template() -> Result<PathBuf> {
+    let bin = causeway_bin()?;
+    let base = template()?;
+    let dir = tempfile::Builder::new()
+        .prefix("causeway-e2e-partly-")
+        .tempdir()?
+        .keep();
+    let db = dir.join("template.db");
+    let db_text = db.to_string_lossy();
+    run(
+        &bin,
+        &["import", &base.data.to_string_lossy(), "--db", &db_text],
+        None,
+    )?;
+    run(&bin, &["infer", "--db", &db_text, "--split", "test"], None)?;
+    add_accounts(&bin, &db)?;
+    Ok(db)
 }
 
 /// Imports a second data set into a copy of the template database and scores its clips with
@@ -466,6 +501,11 @@ impl Server {
     /// nobody has labelled ([`FOOTAGE_DATASET`]).
     pub fn start_footage() -> Result<Server> {
         Self::start_on(&footage_template_db()?)
+    }
+
+    /// A server on a copy of [`partly_scored_template_db`]: only the test split is scored.
+    pub fn start_partly_scored() -> Result<Server> {
+        Self::start_on(&partly_scored_template_db()?)
     }
 
     fn start_on(template: &Path) -> Result<Server> {

@@ -16,6 +16,15 @@
 //! be named again. The window is the label's own (`LabelState::window`); `None` keeps the data
 //! set's, so on a clip that has ground truth the reviewer only marks one to correct it. The
 //! window's arithmetic and the sentences are pure functions, tested natively.
+//!
+//! Labels change only on purpose (issue 25): a click on a box sets the risk object only in
+//! *label mode* (the panel's toggle, key E, kept in the session across clips); outside it the
+//! click inspects — the object is named with its numbers and nothing is saved. Every control
+//! of the panel gives the focus back after a click ([`give_focus_back`]), so the next Space
+//! plays the clip instead of toggling the control that kept the focus. Every change made by a
+//! key or a click is announced by an undo toast (the undo route; the first version of a clip
+//! with ground truth goes back to the data set's label, saved as the next version, since
+//! labels are never deleted). The comment is saved as it is typed, debounced.
 
 use causeway_core::api::{
     ClipDetail, ClipKey, LabelCause, LabelChange, LabelSaved, LabelState, LabelUpdate, ReviewLabel,
@@ -28,6 +37,66 @@ use leptos::task::spawn_local;
 
 use super::ClipState;
 use crate::api;
+use crate::format::percent;
+use crate::session::session;
+
+/// How long the comment waits after the last key before it is saved.
+const COMMENT_DEBOUNCE_MS: u64 = 700;
+/// How long an undo toast stays.
+const TOAST_MS: u64 = 10_000;
+
+/// What the undo toast offers after a save.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Toast {
+    /// The sentence: what was saved, or what an undo went back to.
+    pub text: String,
+    /// The version the toast is about; a newer save replaces the toast.
+    pub version: u32,
+    pub undo: ToastUndo,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ToastUndo {
+    /// The undo route: back to the version before.
+    Previous,
+    /// The first version of a clip with ground truth: the data set's label again.
+    DatasetLabel,
+    /// Nothing to go back to (an undo itself, or a first label of footage).
+    None,
+}
+
+/// The focused element loses the focus when it is a control that would take the next key
+/// (a button, a checkbox or radio button, a link): the keyboard shortcuts get it back. Text
+/// fields and selects keep it (the reviewer is typing or choosing).
+pub fn give_focus_back() {
+    use wasm_bindgen::JsCast;
+    let Some(el) = document()
+        .active_element()
+        .and_then(|e| e.dyn_into::<web_sys::HtmlElement>().ok())
+    else {
+        return;
+    };
+    if keeps_focus(
+        &el.tag_name(),
+        &el.get_attribute("type").unwrap_or_default(),
+    ) {
+        return;
+    }
+    let _ = el.blur();
+}
+
+/// Does an element keep the focus after a click (it takes text or a choice)?
+fn keeps_focus(tag: &str, kind: &str) -> bool {
+    match tag.to_ascii_uppercase().as_str() {
+        "TEXTAREA" | "SELECT" => true,
+        "INPUT" => !matches!(
+            kind.to_ascii_lowercase().as_str(),
+            "checkbox" | "radio" | "button" | "submit" | "reset" | "range"
+        ),
+        "BODY" | "HTML" => true,
+        _ => false,
+    }
+}
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum LabelStatus {
@@ -60,6 +129,21 @@ pub struct LabelCtl {
     pub has_ground_truth: bool,
     /// The data set's own window (`labelled_window`): the labels', or a speed log's.
     pub dataset_window: Option<FrameRange>,
+    /// Label mode: a click on a box sets the risk object (the session's, shared by clips).
+    pub mode: RwSignal<bool>,
+    /// The object a click outside label mode picked, to show its numbers.
+    pub inspected: RwSignal<Option<TrackId>>,
+    pub toast: RwSignal<Option<Toast>>,
+    /// The comment as typed, not saved yet (`None`: nothing pending).
+    pub comment_draft: RwSignal<Option<String>>,
+    /// The data set's label (what an undo of the first version goes back to).
+    dataset_state: StoredValue<LabelState>,
+    can_review: bool,
+    /// A tracker made the shown tracks (numbers read "#12").
+    tracked: bool,
+    /// The next accepted save was a key's or a click's: announce it with a toast.
+    announce: StoredValue<bool>,
+    comment_generation: StoredValue<u64>,
     frame_count: u32,
     in_flight: StoredValue<bool>,
     dirty: StoredValue<bool>,
@@ -155,7 +239,9 @@ pub fn missing(
         (true, true) => {
             Some("mark where the driver stops ([ and ], or drag the scrubber's handles)".into())
         }
-        (false, false) => Some("name the cause (click its box, key 1–9, or a cause below)".into()),
+        (false, false) => {
+            Some("name the cause (its chip or key, its box in label mode, or a cause below)".into())
+        }
         (true, false) => {
             Some("mark where the driver stops ([ and ]) and name the cause (a box or below)".into())
         }
@@ -204,7 +290,17 @@ impl LabelCtl {
             None if has_ground_truth => (from_dataset(d), 0, LabelStatus::Unreviewed, true),
             None => (blank(d), 0, LabelStatus::NeedsLabel, false),
         };
+        let session = session();
         LabelCtl {
+            mode: session.label_mode,
+            inspected: RwSignal::new(None),
+            toast: RwSignal::new(None),
+            comment_draft: RwSignal::new(None),
+            dataset_state: StoredValue::new(from_dataset(d)),
+            can_review: session.can_review(),
+            tracked: d.ground_truth.tracks.is_some(),
+            announce: StoredValue::new(false),
+            comment_generation: StoredValue::new(0),
             state: RwSignal::new(state),
             cause_chosen: RwSignal::new(chosen),
             version: RwSignal::new(version),
@@ -247,8 +343,17 @@ impl LabelCtl {
     }
 
     fn edit(self, f: impl FnOnce(&mut LabelState, &mut bool)) {
+        self.edit_as(true, f);
+    }
+
+    /// An edit; `announce`: a key's or a click's, shown with an undo toast once saved (a
+    /// comment is not: it says "saved" beside the field).
+    fn edit_as(self, announce: bool, f: impl FnOnce(&mut LabelState, &mut bool)) {
         if self.conflict.get_untracked().is_some() {
             return; // resolve the conflict first
+        }
+        if announce {
+            self.announce.set_value(true);
         }
         let mut chosen = self.cause_chosen.get_untracked();
         self.state.update(|s| f(s, &mut chosen));
@@ -256,7 +361,25 @@ impl LabelCtl {
         self.save();
     }
 
-    /// A click on a box (or its number key): that object is the risk object; with Shift it is
+    /// A click on a box in the frame. In label mode (and for a reviewer) it sets the risk
+    /// object as [`LabelCtl::set_risk`]; otherwise it inspects: the object is picked to show
+    /// its numbers (a second click lets go of it) and nothing is saved.
+    pub fn box_click(self, track: TrackId, add: bool) {
+        if self.can_review && self.mode.get_untracked() {
+            self.inspected.set(None);
+            self.set_risk(track, add);
+        } else {
+            self.inspected
+                .update(|i| *i = if *i == Some(track) { None } else { Some(track) });
+        }
+    }
+
+    /// Label mode on or off (key E, the panel's toggle).
+    pub fn toggle_mode(self) {
+        self.mode.update(|m| *m = !*m);
+    }
+
+    /// A click on a box in label mode (or its number key): that object is the risk object; with Shift it is
     /// added to (or removed from) the set. Removing the last one leaves the cause to be named
     /// again: an empty set does not mean the driver did not stop.
     pub fn set_risk(self, track: TrackId, add: bool) {
@@ -335,10 +458,90 @@ impl LabelCtl {
     }
 
     pub fn set_comment(self, comment: String) {
+        self.comment_draft.set(None);
         if self.state.with_untracked(|s| s.comment == comment) {
             return;
         }
-        self.edit(|s, _| s.comment = comment);
+        self.edit_as(false, |s, _| s.comment = comment);
+    }
+
+    /// The comment as a key was typed: saved once the typing pauses
+    /// ([`COMMENT_DEBOUNCE_MS`]); a later key restarts the wait.
+    pub fn type_comment(self, comment: String) {
+        self.comment_draft.set(Some(comment.clone()));
+        self.comment_generation.update_value(|g| *g += 1);
+        let mine = self.comment_generation.get_value();
+        set_timeout(
+            move || {
+                if self.comment_generation.try_get_value() == Some(mine) {
+                    self.set_comment(comment);
+                }
+            },
+            std::time::Duration::from_millis(COMMENT_DEBOUNCE_MS),
+        );
+    }
+
+    /// The comment's own state, for the word beside the field.
+    pub fn comment_words(&self) -> &'static str {
+        if self.comment_draft.with(|d| d.is_some()) {
+            return "typing…";
+        }
+        let typed = self.state.with(|s| !s.comment.is_empty());
+        let saved_same = self.saved.with(|l| {
+            l.as_ref().map(|l| l.state.comment.as_str())
+                == Some(self.state.with(|s| s.comment.clone()).as_str())
+        });
+        match self.status.get() {
+            LabelStatus::Saving => "saving…",
+            LabelStatus::Saved if saved_same && typed => "saved",
+            LabelStatus::Incomplete(_) if typed => "not saved yet (the label is incomplete)",
+            LabelStatus::Failed(_) | LabelStatus::Conflict if typed => "not saved",
+            _ => "",
+        }
+    }
+
+    /// The toast's Undo: the version before, or on the first version of a clip with ground
+    /// truth the data set's label again (saved as the next version: labels are never
+    /// deleted).
+    pub fn undo_from_toast(self) {
+        let Some(t) = self.toast.get_untracked() else {
+            return;
+        };
+        self.toast.set(None);
+        if t.version != self.version.get_untracked() {
+            return; // a newer save came in between: its own toast offers its undo
+        }
+        match t.undo {
+            ToastUndo::Previous => self.undo(),
+            ToastUndo::DatasetLabel => {
+                let theirs = self.dataset_state.get_value();
+                self.edit_as(false, move |s, chosen| {
+                    *s = LabelState {
+                        comment: s.comment.clone(),
+                        ..theirs
+                    };
+                    *chosen = true;
+                });
+            }
+            ToastUndo::None => {}
+        }
+    }
+
+    fn show_toast(self, toast: Toast) {
+        let version = toast.version;
+        self.toast.set(Some(toast));
+        set_timeout(
+            move || {
+                if self
+                    .toast
+                    .try_with_untracked(|t| t.as_ref().is_some_and(|t| t.version == version))
+                    .unwrap_or(false)
+                {
+                    self.toast.set(None);
+                }
+            },
+            std::time::Duration::from_millis(TOAST_MS),
+        );
     }
 
     /// Why the current edit cannot be saved yet, if it cannot.
@@ -404,6 +607,26 @@ impl LabelCtl {
     }
 
     fn accept(self, saved: LabelSaved) {
+        if self.announce.try_get_value().unwrap_or(false) && !self.dirty.get_value() {
+            self.announce.set_value(false);
+            let undo = if saved.version > 1 {
+                ToastUndo::Previous
+            } else if self.has_ground_truth {
+                ToastUndo::DatasetLabel
+            } else {
+                ToastUndo::None
+            };
+            let hash = if self.tracked { "#" } else { "" };
+            self.show_toast(Toast {
+                text: format!(
+                    "Saved version {}: {}.",
+                    saved.version,
+                    state_words(&saved.label.state, hash)
+                ),
+                version: saved.version,
+                undo,
+            });
+        }
         self.version.set(saved.version);
         self.saved.set(Some(saved.label));
         self.status.set(LabelStatus::Saved);
@@ -451,6 +674,16 @@ impl LabelCtl {
                 Ok(saved) => {
                     self.state.set(saved.label.state.clone());
                     self.cause_chosen.set(true);
+                    self.announce.set_value(false);
+                    self.show_toast(Toast {
+                        text: format!(
+                            "Undone: version {} is version {}'s label again.",
+                            saved.version,
+                            version - 1
+                        ),
+                        version: saved.version,
+                        undo: ToastUndo::None,
+                    });
                     self.accept(saved);
                 }
                 Err(e) if e.is_conflict() => {
@@ -547,6 +780,21 @@ pub fn truth_words(d: &ClipDetail) -> String {
     }
 }
 
+/// Was the other version saved by the logged-in user (another tab of theirs)?
+fn same_user(reviewer: &str, me: Option<&str>) -> bool {
+    me == Some(reviewer)
+}
+
+/// Who saved the other version, as the conflict banner names them: "you, in another tab"
+/// when it was the logged-in user, else their name.
+pub fn who_saved(reviewer: &str, me: Option<&str>) -> String {
+    if same_user(reviewer, me) {
+        "you, in another tab".to_owned()
+    } else {
+        reviewer.to_owned()
+    }
+}
+
 fn when(at: &str) -> String {
     // ISO-8601 UTC: keep date and minutes.
     at.get(..16).unwrap_or(at).replace('T', " ") + " UTC"
@@ -555,6 +803,53 @@ fn when(at: &str) -> String {
 #[component]
 pub fn LabelPanel(s: ClipState) -> impl IntoView {
     let l = s.label;
+    let session = session();
+    let me = StoredValue::new(session.user());
+    // The inspected object's numbers at the current window: P(go) without it, against the
+    // factual P(go), and whether the label and the model name it.
+    let inspector = move || {
+        let t = l.inspected.get()?;
+        let name = s.track_name(t);
+        let numbers = s.window.with(|w| {
+            w.as_ref().map(|w| {
+                let removed = w
+                    .scores
+                    .iter()
+                    .find(|x| x.track == t)
+                    .map(|x| percent(x.p_go_removed as f64));
+                let factual = percent(w.factual_p_go as f64);
+                let frame = w.window.end_frame + 1;
+                match removed {
+                    Some(r) => format!("P(go) without it {r} (factual {factual}) in the window ending at frame {frame}"),
+                    None => format!("not scored in the window ending at frame {frame} (factual P(go) {factual})"),
+                }
+            })
+        });
+        let predicted = s
+            .window
+            .with(|w| w.as_ref().and_then(|w| w.abstaining_risk_object))
+            == Some(t);
+        let labelled = l.state.with(|st| st.risk_objects.contains(&t));
+        let roles = match (labelled, predicted) {
+            (true, true) => " · the label and the model both name it",
+            (true, false) => " · the label names it",
+            (false, true) => " · the model names it",
+            (false, false) => "",
+        };
+        let hint = if s.can_review {
+            " Nothing was saved: to label with a click, turn label mode on (E)."
+        } else {
+            ""
+        };
+        Some(view! {
+            <p class="inspector" data-testid="inspector" data-track=t.0>
+                <strong>{format!("Inspecting {name}")}</strong>
+                {format!(": {}{roles}.{hint}", numbers.unwrap_or_else(|| "no window scored here".into()))}
+                " "
+                <button class="link" on:click=move |_| l.inspected.set(None)>"close"</button>
+            </p>
+        })
+    };
     let hash = if s.tracked { "#" } else { "" };
     let status = move || match l.status.get() {
         LabelStatus::Unreviewed if s.tracked => {
@@ -576,7 +871,13 @@ pub fn LabelPanel(s: ClipState) -> impl IntoView {
                 )
             })
             .unwrap_or_else(|| "Saved".into()),
-        LabelStatus::Conflict => "Not saved: someone else changed this label.".to_owned(),
+        LabelStatus::Conflict => match l.conflict.get() {
+            Some(c) if me.with_value(|me| same_user(&c.reviewer, me.as_deref())) => {
+                "Not saved: you changed this label in another tab.".to_owned()
+            }
+            Some(c) => format!("Not saved: {} changed this label.", c.reviewer),
+            None => "Not saved: someone else changed this label.".to_owned(),
+        },
         LabelStatus::Failed(e) => format!("Not saved: {e}"),
     };
     let status_class = move || match l.status.get() {
@@ -621,15 +922,14 @@ pub fn LabelPanel(s: ClipState) -> impl IntoView {
         s.window.get().map(|_| {
             s.objects()
                 .into_iter()
-                .enumerate()
-                .map(|(i, t)| {
+                .map(|t| {
                     let on = risk.contains(&t);
                     view! {
                         <button class="chip" class:on=on data-testid="risk-chip" data-track=t.0 prop:disabled=!s.can_review
                             style:border-color=s.colour(t)
                             on:mouseenter=move |_| s.hover.set(Some(t)) on:mouseleave=move |_| s.hover.set(None)
                             on:click=move |ev: leptos::ev::MouseEvent| l.set_risk(t, ev.shift_key())>
-                            {if i < 9 { format!("{} {}", i + 1, s.track_name(t)) } else { s.track_name(t) }}
+                            {match s.key_of(t) { Some(k) => format!("{k} {}", s.track_name(t)), None => s.track_name(t) }}
                         </button>
                     }
                 })
@@ -670,13 +970,25 @@ pub fn LabelPanel(s: ClipState) -> impl IntoView {
         "no window"
     };
     view! {
-        <div class="label-panel" data-testid="label-panel">
-            <h2>"Why did the driver stop?"</h2>
+        // Every control of the panel gives the focus back once clicked (see `give_focus_back`).
+        <div class="label-panel" data-testid="label-panel" on:click=move |_| give_focus_back()>
+            <div class="label-head">
+                <h2>"Why did the driver stop?"</h2>
+                {s.can_review.then(|| view! {
+                    <button class="mode-toggle" class:on=move || l.mode.get() data-testid="label-mode"
+                        aria-pressed=move || l.mode.get().to_string()
+                        title="label mode (key E): a click on a box sets the risk object; outside it a click only inspects"
+                        on:click=move |_| l.toggle_mode()>
+                        {move || if l.mode.get() { "Label mode: on (E)" } else { "Label mode: off (E)" }}
+                    </button>
+                })}
+            </div>
             <p class=status_class data-testid="label-status" data-version=move || l.version.get()>{status}</p>
+            {inspector}
             <Show when=move || l.conflict.with(|c| c.is_some())>
                 <div class="conflict" data-testid="label-conflict">
                     {move || l.conflict.get().map(|c| view! {
-                        <p>{format!("{} saved version {} at {} while you were editing: {}.", c.reviewer, c.version, when(&c.updated_at), state_words(&c.state, hash))}</p>
+                        <p data-testid="conflict-who" data-same-user=me.with_value(|me| same_user(&c.reviewer, me.as_deref())).to_string()>{format!("Saved by {}: version {} at {}, while you were editing: {}.", me.with_value(|me| who_saved(&c.reviewer, me.as_deref())), c.version, when(&c.updated_at), state_words(&c.state, hash))}</p>
                         <p>{format!("Yours: {}.", l.state.with(|st| draft_words(st, l.cause_chosen.get(), hash)))}</p>
                     })}
                     <button class="danger" data-testid="keep-mine" on:click=move |_| l.keep_mine()>"Keep mine (overwrite theirs)"</button>
@@ -704,7 +1016,7 @@ pub fn LabelPanel(s: ClipState) -> impl IntoView {
                                 <button class="link" title=clear_title data-testid="clear-window" on:click=move |_| l.clear_window()>"clear"</button>
                             </Show>
                         </div>
-                        <div class="group"><span class="meta">"Risk object (click a box, key 1–9; Shift adds):"</span>{chips}</div>
+                        <div class="group"><span class="meta">{move || if l.mode.get() { "Risk object (click a box or a chip, or its key; Shift adds):" } else { "Risk object (a chip or its key; boxes take clicks in label mode; Shift adds):" }}</span>{chips}</div>
                         <div class="group">
                             <span class="meta">"No object:"</span>
                             {cause_button(LabelCause::TrafficLight, "traffic light", "L")}
@@ -713,8 +1025,12 @@ pub fn LabelPanel(s: ClipState) -> impl IntoView {
                             {cause_button(LabelCause::None, "nothing (no stop)", "N")}
                         </div>
                         <label class="check"><input type="checkbox" data-testid="ambiguous" prop:checked=move || l.state.with(|st| st.ambiguous) on:change=move |_| l.toggle_ambiguous() />"ambiguous (A)"</label>
-                        <textarea placeholder="comment (saved when you leave the field)" data-testid="comment" prop:value=move || l.state.with(|st| st.comment.clone())
-                            on:change=move |ev| l.set_comment(event_target_value(&ev))></textarea>
+                        <div class="comment-row">
+                            <textarea placeholder="comment (saved as you type)" data-testid="comment" prop:value=move || l.state.with(|st| st.comment.clone())
+                                on:input=move |ev| l.type_comment(event_target_value(&ev))
+                                on:change=move |ev| l.set_comment(event_target_value(&ev))></textarea>
+                            <span class="meta comment-state" data-testid="comment-state">{move || l.comment_words()}</span>
+                        </div>
                         <div class="group">
                             // Labels are never deleted: the first one has nothing before it to go
                             // back to (the server refuses), so Undo waits for a second version.
@@ -733,6 +1049,21 @@ pub fn LabelPanel(s: ClipState) -> impl IntoView {
                 .into_any()
             }}
             <p class="meta" data-testid="dataset-says">{format!("Data set says: {dataset}.")}</p>
+            {move || l.toast.get().map(|t| view! {
+                <div class="toast" role="status" data-testid="undo-toast" data-version=t.version>
+                    <span>{t.text.clone()}</span>
+                    {match t.undo {
+                        ToastUndo::None => None,
+                        ToastUndo::Previous => Some(view! {
+                            <button data-testid="toast-undo" title="back to the version before" on:click=move |_| l.undo_from_toast()>"Undo"</button>
+                        }.into_any()),
+                        ToastUndo::DatasetLabel => Some(view! {
+                            <button data-testid="toast-undo" title="the first label of this clip: back to the data set's (saved as the next version; labels are never deleted)" on:click=move |_| l.undo_from_toast()>"Undo"</button>
+                        }.into_any()),
+                    }}
+                    <button class="link" title="dismiss" on:click=move |_| l.toast.set(None)>"×"</button>
+                </div>
+            })}
             {move || l.history.get().map(|h| match h {
                 Err(e) => view! { <p class="error">{e}</p> }.into_any(),
                 Ok(list) if list.is_empty() => view! { <p class="hint" data-testid="history">"No changes yet."</p> }.into_any(),
@@ -767,6 +1098,33 @@ mod tests {
             window,
             ambiguous: false,
             comment: String::new(),
+        }
+    }
+
+    #[test]
+    fn the_conflict_banner_names_the_same_user_as_their_other_tab() {
+        assert_eq!(who_saved("rita", Some("rita")), "you, in another tab");
+        assert_eq!(who_saved("rob", Some("rita")), "rob");
+        assert_eq!(who_saved("rob", None), "rob");
+    }
+
+    #[test]
+    fn buttons_and_checkboxes_give_the_focus_back_but_text_fields_keep_it() {
+        for (tag, kind) in [
+            ("BUTTON", ""),
+            ("INPUT", "checkbox"),
+            ("input", "RADIO"),
+            ("A", ""),
+        ] {
+            assert!(!keeps_focus(tag, kind), "{tag} {kind}");
+        }
+        for (tag, kind) in [
+            ("TEXTAREA", ""),
+            ("SELECT", ""),
+            ("INPUT", "text"),
+            ("INPUT", ""),
+        ] {
+            assert!(keeps_focus(tag, kind), "{tag} {kind}");
         }
     }
 

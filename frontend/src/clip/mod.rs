@@ -6,6 +6,13 @@
 //! removal set and the label are each one signal that every panel reads — hovering a bar
 //! highlights its box because both read `hover`. The detail itself never changes while the
 //! view is open (a new model or operator reloads the view).
+//!
+//! Truth first (issue 25): the view shows the clip's verdict and margin as the server judged
+//! them (`ClipResults::judgement`, the clip list's rule, which skips windows where the labelled
+//! cause is not visible as the evaluation table does), each with a one-line reason; the judged
+//! frame is marked and named on the scrubber; a ground-truth object outside the shown frame is
+//! named with the frames where it is visible; and the track sidebar ([`tracks`]) lists every
+//! object with its one fixed key, colour and number for the whole clip.
 
 pub mod keys;
 pub mod label;
@@ -13,6 +20,7 @@ mod player;
 mod risk_chart;
 mod timeline;
 mod tracking;
+pub mod tracks;
 mod whatif;
 
 use causeway_core::TrackId;
@@ -22,10 +30,11 @@ use leptos::prelude::*;
 use leptos::task::spawn_local;
 
 use crate::api;
-use crate::app::session;
-use crate::format::{track_colour, wire, words};
+use crate::format::{colour_in_clip, wire, words};
 use crate::route;
+use crate::session::session;
 
+pub use risk_chart::RiskChart;
 pub use tracking::tracker_name;
 pub use whatif::WhatIf;
 
@@ -54,6 +63,34 @@ pub struct ClipState {
 }
 
 impl ClipState {
+    /// A read-only state that rests on one frame, for a view that shows the clip's panels
+    /// without playing or labelling it (the presenter reuses the risk chart with it).
+    pub fn still(d: ClipDetail, frame: u32) -> ClipState {
+        let windows = d
+            .results
+            .as_ref()
+            .map(|r| r.windows.clone())
+            .unwrap_or_default();
+        let label = label::LabelCtl::new(&d);
+        let tracked = d.ground_truth.tracks.is_some();
+        let frame = RwSignal::new(frame);
+        ClipState {
+            detail: StoredValue::new(d),
+            frame,
+            playing: RwSignal::new(false),
+            speed: RwSignal::new(1.0),
+            hover: RwSignal::new(None),
+            removed: RwSignal::new(Vec::new()),
+            whatif: RwSignal::new(WhatIf::Off),
+            tried: RwSignal::new(Vec::new()),
+            window: Memo::new(move |_| window_at(&windows, frame.get())),
+            label,
+            loaded: RwSignal::new(0),
+            can_review: false,
+            tracked,
+            show_gt: RwSignal::new(false),
+        }
+    }
     pub fn frame_count(&self) -> u32 {
         self.detail.with_value(|d| d.frames.len() as u32)
     }
@@ -68,9 +105,25 @@ impl ClipState {
                 .unwrap_or(causeway_core::decision::DEFAULT_THRESHOLD)
         })
     }
-    pub fn colour(&self, track: TrackId) -> &'static str {
+    /// The object's one colour for the whole clip (by its place in the clip's track list).
+    pub fn colour(&self, track: TrackId) -> String {
         self.detail
-            .with_value(|d| track_colour(d.tracks.iter().position(|t| t.id == track).unwrap_or(0)))
+            .with_value(|d| colour_in_clip(d.tracks.iter().map(|t| t.id), track))
+    }
+    /// The object's one key for the whole clip ([`tracks::object_key`]), if it has one.
+    pub fn key_of(&self, track: TrackId) -> Option<char> {
+        self.detail.with_value(|d| {
+            d.tracks
+                .iter()
+                .position(|t| t.id == track)
+                .and_then(tracks::object_key)
+        })
+    }
+    /// The object a key selects ([`tracks::key_position`]).
+    pub fn track_of_key(&self, key: char) -> Option<TrackId> {
+        let position = tracks::key_position(key.to_ascii_lowercase())?;
+        self.detail
+            .with_value(|d| d.tracks.get(position).map(|t| t.id))
     }
     pub fn category(&self, track: TrackId) -> Option<causeway_core::Category> {
         self.detail
@@ -165,6 +218,16 @@ pub fn judged_frame(d: &ClipDetail) -> u32 {
     judged_frame_in(d, window)
 }
 
+/// The frame the clip's verdict reads: the server's judgement (the clip list's rule, which
+/// skips windows where the labelled cause is not visible, as the evaluation table does), else
+/// the labelled window's judged frame ([`judged_frame`]).
+pub fn verdict_frame(d: &ClipDetail) -> u32 {
+    match &d.results {
+        Some(r) if r.judgement != causeway_core::api::ClipJudgement::default() => r.judgement.frame,
+        _ => judged_frame(d),
+    }
+}
+
 /// The judged frame if `window` were the one in effect (the reviewer is moving it). Frames the
 /// data set has no go/stop for (footage) count as unknown, never as `go` or `stop`.
 pub fn judged_frame_in(d: &ClipDetail, window: Option<FrameRange>) -> u32 {
@@ -177,7 +240,7 @@ pub fn judged_frame_in(d: &ClipDetail, window: Option<FrameRange>) -> u32 {
 pub fn carried_query(pairs: &[(String, String)]) -> String {
     let kept: Vec<(String, String)> = pairs
         .iter()
-        .filter(|(k, _)| k == "model" || k == "operator")
+        .filter(|(k, _)| k == "model" || k == "operator" || k == crate::session::FILTER_KEY)
         .cloned()
         .collect();
     route::encode_query(&kept)
@@ -200,9 +263,12 @@ pub fn ClipView(id: ClipKey) -> impl IntoView {
         let q = which.get();
         detail.set(None);
         spawn_local(async move {
-            detail.set(Some(
-                api::get::<ClipDetail>(&with_query(format!("/api/clips/{id}"), &q)).await,
-            ));
+            let got = api::get::<ClipDetail>(&with_query(format!("/api/clips/{id}"), &q)).await;
+            // An old integer URL becomes the clip's named one (issue 25; see `route`).
+            if let Ok(d) = &got {
+                route::show_clip_name(d.id, &d.dataset, &d.clip);
+            }
+            detail.set(Some(got));
         });
     });
     view! {
@@ -226,10 +292,12 @@ fn ClipLoaded(d: ClipDetail) -> impl IntoView {
     // start; any other at the frame it is judged at.
     let unmarked =
         d.ground_truth.cause.is_none() && d.label.is_none() && d.labelled_window.is_none();
+    // `?frame=` counts from 1, as the screen does ("frame 7 / 12").
     let start = route::get(&pairs, "frame")
         .and_then(|f| f.parse::<u32>().ok())
+        .and_then(|f| f.checked_sub(1))
         .filter(|f| (*f as usize) < d.frames.len())
-        .unwrap_or_else(|| if unmarked { 0 } else { judged_frame(&d) });
+        .unwrap_or_else(|| if unmarked { 0 } else { verdict_frame(&d) });
     let windows = d
         .results
         .as_ref()
@@ -263,7 +331,7 @@ fn ClipLoaded(d: ClipDetail) -> impl IntoView {
             route::replace_query(&route::with(
                 &route::location().pairs_untracked(),
                 "frame",
-                &f.to_string(),
+                &(f + 1).to_string(),
             ));
         }
     });
@@ -276,24 +344,34 @@ fn ClipLoaded(d: ClipDetail) -> impl IntoView {
         }
     });
     // J / K: the clip list of the current filter.
-    let neighbours = RwSignal::new(Vec::<ClipKey>::new());
+    // Each with its name, so J / K go to the named URL (and open it without resolving it).
+    let neighbours = RwSignal::new(Vec::<(ClipKey, String, causeway_core::ClipId)>::new());
     let filter = session.last_filter.get_untracked();
     spawn_local(async move {
         let sep = if filter.is_empty() { "" } else { "&" };
         if let Ok(list) = api::get::<ClipList>(&format!("/api/clips?{filter}{sep}limit=1000")).await
         {
-            neighbours.set(list.items.iter().map(|i| i.id).collect());
+            for i in &list.items {
+                route::remember_clip(i.id, &i.dataset, &i.clip);
+            }
+            neighbours.set(
+                list.items
+                    .into_iter()
+                    .map(|i| (i.id, i.dataset, i.clip))
+                    .collect(),
+            );
         }
     });
     let go_to = move |delta: i32| {
         let ids = neighbours.get_untracked();
-        let Some(pos) = ids.iter().position(|k| *k == id) else {
+        let Some(pos) = ids.iter().position(|(k, _, _)| *k == id) else {
             return;
         };
         let next = pos as i64 + delta as i64;
         if next >= 0 && (next as usize) < ids.len() {
             let q = carried_query(&route::location().pairs_untracked());
-            route::navigate(&with_query(format!("/clips/{}", ids[next as usize]), &q));
+            let (key, dataset, clip) = &ids[next as usize];
+            route::navigate(&with_query(route::clip_path(*key, dataset, clip), &q));
         }
     };
     let handle = window_event_listener(leptos::ev::keydown, move |ev| {
@@ -304,11 +382,15 @@ fn ClipLoaded(d: ClipDetail) -> impl IntoView {
             ev.prevent_default();
         }
     });
-    on_cleanup(move || handle.remove());
+    let space_up = window_event_listener(leptos::ev::keyup, move |ev| keys::swallow_space_up(&ev));
+    on_cleanup(move || {
+        handle.remove();
+        space_up.remove();
+    });
 
     let position = move || {
         let ids = neighbours.get();
-        match ids.iter().position(|k| *k == id) {
+        match ids.iter().position(|(k, _, _)| *k == id) {
             Some(p) => format!("{} of {} in the filter", p + 1, ids.len()),
             None if ids.is_empty() => String::new(),
             None => "not in the current filter".into(),
@@ -322,7 +404,8 @@ fn ClipLoaded(d: ClipDetail) -> impl IntoView {
             format!("/clips?{f}")
         }
     };
-    let present = move || with_query(format!("/present/{id}"), &carried_query(&loc.pairs()));
+    let present_path = detail.with_value(|d| route::present_path(d.id, &d.dataset, &d.clip));
+    let present = move || with_query(present_path.clone(), &carried_query(&loc.pairs()));
     let (title, meta) = detail.with_value(|d| {
         (
             d.clip.to_string(),
@@ -356,15 +439,125 @@ fn ClipLoaded(d: ClipDetail) -> impl IntoView {
         {detail.with_value(|d| d.results.is_none()).then(|| view! {
             <p class="error">"No results for this model and operator on this clip, and the server could not compute them (is a model served?)."</p>
         })}
+        <VerdictBar s=s />
         <div class="clip-main">
-            <div class="cell-player"><player::FramePlayer s=s /></div>
+            <div class="cell-player"><player::FramePlayer s=s /><OutOfFrame s=s /></div>
             <div class="cell-chart">
                 <risk_chart::RiskChart s=s />
                 <whatif::WhatIfPanel s=s />
+                <tracks::TrackList s=s />
             </div>
             <div class="cell-label"><label::LabelPanel s=s /></div>
             <div class="cell-timeline"><timeline::Timeline s=s /></div>
         </div>
+    }
+}
+
+/// The clip's verdict and margin, each with its one-line reason (issue 25). The judgement is
+/// the server's for the label as the clip was loaded; a label changed since says so.
+#[component]
+fn VerdictBar(s: ClipState) -> impl IntoView {
+    let judged = s.detail.with_value(|d| {
+        d.results.as_ref().map(|r| {
+            let j = &r.judgement;
+            let (kind, text) = crate::caption::verdict_sentence(
+                d,
+                j.verdict,
+                j.labelled,
+                j.predicted,
+                j.frame,
+            );
+            let moved = (j.labelled && j.verdict.is_some() && j.frame != j.labelled_frame).then(|| {
+                format!(
+                    "The labelled window points at frame {}, where the labelled cause is not visible: as in the evaluation table, the verdict reads frame {} instead, the nearest where it is.",
+                    j.labelled_frame + 1,
+                    j.frame + 1
+                )
+            });
+            (
+                kind,
+                text,
+                crate::caption::margin_sentence(j.margin, causeway_core::api::LOW_MARGIN),
+                moved,
+                j.frame,
+            )
+        })
+    });
+    let Some((kind, text, margin, moved, frame)) = judged else {
+        return view! {
+            <div class="verdict-bar" data-testid="verdict" data-verdict="no-result">
+                <span class="verdict-text">"No verdict: no results for this model on this clip."</span>
+            </div>
+        }
+        .into_any();
+    };
+    let loaded = s.label.state.get_untracked();
+    let changed = move || s.label.state.with(|l| *l != loaded);
+    let go = move |_| {
+        s.playing.set(false);
+        s.frame.set(frame);
+        label::give_focus_back();
+    };
+    view! {
+        <div class="verdict-bar">
+            <p class="verdict-line" data-testid="verdict" data-verdict=kind>
+                <span class=format!("badge verdict {kind}")>{kind}</span>
+                " "
+                <button class="linkish" data-testid="verdict-frame" on:click=go>{format!("frame {} ›", frame + 1)}</button>
+                " "
+                <span class="verdict-text">{text}</span>
+                <Show when=changed>
+                    <span class="meta">" (judged against the label as the clip opened; reload to judge the changed label)"</span>
+                </Show>
+            </p>
+            {moved.map(|m| view! { <p class="verdict-moved" data-testid="verdict-moved">{m}</p> })}
+            <p class="verdict-margin" data-testid="margin">{margin}</p>
+        </div>
+    }
+    .into_any()
+}
+
+/// The ground truth's risk objects that are not in the shown frame, each named with the frames
+/// where it is visible ("pedestrian 2 is not in this frame — visible in frames 11–28").
+#[component]
+fn OutOfFrame(s: ClipState) -> impl IntoView {
+    move || {
+        let f = s.frame.get();
+        let dataset_label = s.tracked && s.dataset_label_in_effect();
+        let risk = s.label.state.with(|l| l.risk_objects.clone());
+        let notes: Vec<String> = s.detail.with_value(|d| {
+            // A tracked clip whose label is the data set's: its risk objects are the ground
+            // truth's own tracks ("gt 3"), with their own boxes.
+            let (ids, tracks, prefix): (Vec<TrackId>, &[TrackInfo], &str) =
+                match &d.ground_truth.tracks {
+                    Some(gt) if dataset_label => {
+                        (d.ground_truth.risk_objects.clone(), gt.as_slice(), "gt ")
+                    }
+                    _ => (
+                        risk.clone(),
+                        d.tracks.as_slice(),
+                        if s.tracked { "#" } else { "" },
+                    ),
+                };
+            ids.iter()
+                .filter_map(|id| {
+                    let t = tracks.iter().find(|t| t.id == *id)?;
+                    if t.boxes.iter().any(|b| b.frame == f) {
+                        return None;
+                    }
+                    let name = format!("{} {prefix}{id}", crate::format::category(t.category));
+                    Some(tracks::out_of_frame_sentence(
+                        &crate::caption::capitalised(&name),
+                        &tracks::track_runs(t),
+                    ))
+                })
+                .collect()
+        });
+        (!notes.is_empty()).then(|| view! {
+            <div class="out-of-frame">
+                {notes.into_iter().map(|n| view! { <p class="note gt-note" data-testid="gt-out-of-frame">{n}</p> }).collect_view()}
+            </div>
+        })
     }
 }
 

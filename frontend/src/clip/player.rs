@@ -160,15 +160,35 @@ pub fn FramePlayer(s: ClipState) -> impl IntoView {
                 {has_behaviour.then(|| view! { <span class="legend-item"><span class="cue stop"></span>"data set: driver stops"</span> })}
                 <span class="legend-item"><span class="cue gt"></span>{gt_legend}</span>
                 <span class="legend-item"><span class="cue pred"></span>"pred: model's answer"</span>
+                {move || abstains(s).map(|why| view! { <span class="legend-item abstains" data-testid="abstains">{why}</span> })}
                 {s.tracked.then(|| view! {
                     <Show when=move || s.show_gt.get()>
                         <span class="legend-item"><span class="cue gt-track"></span>"gt n: ground-truth track"</span>
                     </Show>
                 })}
-                <span class="hovered">{move || hovered().unwrap_or_else(|| if s.can_review { "click a box: risk object · shift-click: add".into() } else { "hover a box to name it".into() })}</span>
+                <span class="hovered">{move || hovered().unwrap_or_else(|| if s.can_review && s.label.mode.get() { "label mode: click a box: risk object · shift-click: add".into() } else { "click a box to inspect it".into() })}</span>
             </div>
         </div>
     }
+}
+
+/// Why no "pred" box is drawn, when none is: the model names nothing above the threshold in
+/// this window. Never silently no box.
+fn abstains(s: ClipState) -> Option<&'static str> {
+    let threshold = s.threshold();
+    s.window.with(|w| {
+        let w = w.as_ref()?;
+        if w.abstaining_risk_object.is_some() {
+            return None;
+        }
+        Some(
+            if causeway_core::decision::says_go(w.factual_p_go, threshold) {
+                "the model abstains: it says go here, so it blames no object"
+            } else {
+                "the model abstains: no single removal lets it go, so it names no object"
+            },
+        )
+    })
 }
 
 #[component]
@@ -190,6 +210,9 @@ fn Boxes(s: ClipState) -> impl IntoView {
         let hover = s.hover.get();
         // Tags and strokes in units of the image, sized to read as ~11 px at the usual width.
         let k = s.detail.with_value(|d| d.image_width as f32 / 600.0);
+        let (img_w, img_h) = s
+            .detail
+            .with_value(|d| (d.image_width as f32, d.image_height as f32));
         let tracks: Vec<(TrackId, Category, Option<f32>, [f32; 4])> = s.detail.with_value(|d| {
             d.tracks
                 .iter()
@@ -225,14 +248,21 @@ fn Boxes(s: ClipState) -> impl IntoView {
                 };
                 let tag_w = (4.0 + CHAR_W * tag.chars().count() as f32) * k;
                 let colour = s.colour(id);
+                let stroke = colour.clone();
+                let tag_fill = colour.clone();
+                // The "pred" tag sits under the box's bottom-right corner, kept inside the
+                // image: left of the right edge, and above the box when it reaches the bottom.
+                let (pred_w, pred_h) = (27.0 * k, 13.0 * k);
+                let pred_x = (x2 - 22.0 * k).min(img_w - pred_w).max(0.0);
+                let pred_y = if y2 + 5.0 * k + pred_h <= img_h {
+                    y2 + 5.0 * k
+                } else {
+                    (y1 - 5.0 * k - pred_h).max(0.0)
+                };
                 let is_gt = gt.contains(&id);
                 let is_pred = pred == Some(id);
                 let is_removed = removed.contains(&id);
-                let click = move |ev: leptos::ev::MouseEvent| {
-                    if s.can_review {
-                        s.label.set_risk(id, ev.shift_key());
-                    }
-                };
+                let click = move |ev: leptos::ev::MouseEvent| s.label.box_click(id, ev.shift_key());
                 view! {
                     <g
                         class="box"
@@ -247,7 +277,7 @@ fn Boxes(s: ClipState) -> impl IntoView {
                         on:click=click
                     >
                         <title>{title}</title>
-                        <rect x=x1 y=y1 width=bw height=bh fill=colour fill-opacity="0.08" stroke=colour stroke-width=2.0 * k />
+                        <rect x=x1 y=y1 width=bw height=bh fill=colour fill-opacity="0.08" stroke=stroke stroke-width=2.0 * k />
                         {is_gt.then(|| view! {
                             <rect x=x1 - 2.0 * k y=y1 - 2.0 * k width=bw + 4.0 * k height=bh + 4.0 * k fill="none" stroke=GT_RED stroke-width=2.5 * k />
                             <rect x=x1 - 2.0 * k y=y1 - 15.0 * k width=20.0 * k height=13.0 * k fill=GT_RED />
@@ -255,10 +285,10 @@ fn Boxes(s: ClipState) -> impl IntoView {
                         })}
                         {is_pred.then(|| view! {
                             <rect x=x1 - 5.0 * k y=y1 - 5.0 * k width=bw + 10.0 * k height=bh + 10.0 * k fill="none" stroke=PRED_GREEN stroke-width=2.5 * k stroke-dasharray=format!("{} {}", 6.0 * k, 4.0 * k) />
-                            <rect x=x2 - 22.0 * k y=y2 + 5.0 * k width=27.0 * k height=13.0 * k fill=PRED_GREEN />
-                            <text x=x2 - 20.0 * k y=y2 + 15.0 * k font-size=10.0 * k class="tag">"pred"</text>
+                            <rect x=pred_x y=pred_y width=pred_w height=pred_h fill=PRED_GREEN data-testid="pred-tag" />
+                            <text x=pred_x + 2.0 * k y=pred_y + 10.0 * k font-size=10.0 * k class="tag">"pred"</text>
                         })}
-                        <rect x=x1 y=y2 - 13.0 * k width=tag_w height=13.0 * k fill=colour />
+                        <rect x=x1 y=y2 - 13.0 * k width=tag_w height=13.0 * k fill=tag_fill />
                         <text x=x1 + 2.0 * k y=y2 - 3.0 * k font-size=10.0 * k class="num-tag" data-testid="box-label">{tag}</text>
                         {is_removed.then(|| view! {
                             <line x1=x1 y1=y1 x2=x2 y2=y2 stroke="#222" stroke-width=2.0 * k />
@@ -401,9 +431,19 @@ fn Controls(s: ClipState, n: u32) -> impl IntoView {
     // The window drawn: the one being dragged, else the one in effect.
     let shown_window = move || drag.get().map(|d| d.now).or_else(|| l.window());
     let has_window = Memo::new(move |_| shown_window().is_some());
+    // The frame the verdict reads (the server's judgement, which follows the evaluation
+    // table's sample rule) while the window is the one the clip opened with; while a reviewer
+    // moves the window, the frame that window points at.
+    let opened_window = l.window_untracked();
+    let judged_by_server = s
+        .detail
+        .with_value(|d| d.results.as_ref().map(|r| r.judgement.frame));
     let judged = move || {
         let w = shown_window();
-        s.detail.with_value(|d| super::judged_frame_in(d, w))
+        match judged_by_server {
+            Some(f) if w == opened_window => f,
+            _ => s.detail.with_value(|d| super::judged_frame_in(d, w)),
+        }
     };
     let band_title = move || {
         if l.window_is_marked() || drag.get().is_some() {
@@ -539,7 +579,13 @@ fn Controls(s: ClipState, n: u32) -> impl IntoView {
                         style:width=scrub_width((w.end - w.start + 1) as f64, n)></div>
                 })}
             </div>
-            <div class="judged" title="judged frame" style:left=move || scrub_left(judged() as f64, n)></div>
+            // data-frame is 1-based: the frame number as the screen shows it ("frame 27 / 30").
+            // The marker is named by the button under it (a text on the scrubber's lanes
+            // would cover the window band or its handles).
+            <div class="judged" data-testid="judged-frame" data-frame=move || judged() + 1
+                title=move || format!("judged frame: the verdict reads the window ending at frame {}", judged() + 1)
+                style:left=move || scrub_left(judged() as f64, n)>
+            </div>
             <div class="buffered" style:width=move || format!("{:.1}%", s.loaded.get() as f64 / n.max(1) as f64 * 100.0)></div>
             <input
                 type="range"
@@ -568,6 +614,10 @@ fn Controls(s: ClipState, n: u32) -> impl IntoView {
             <button title="next frame (→)" on:click=move |_| step(1)>"▶"</button>
             <button title="last frame (End)" on:click=move |_| step(n as i64)>"»"</button>
             <span class="frame-no num" data-testid="frame-no">{move || format!("frame {} / {n}", s.frame.get() + 1)}</span>
+            <button class="judged-jump" data-testid="judged-frame-name" title="the frame whose window the verdict reads"
+                on:click=move |_| { s.playing.set(false); s.frame.set(judged()); super::label::give_focus_back(); }>
+                {move || if s.frame.get() == judged() { format!("judged frame {} (shown)", judged() + 1) } else { format!("judged frame: {} ›", judged() + 1) }}
+            </button>
             <span class="time num">{move || format!("{:.1} s", s.frame.get() as f64 / fps.max(1.0))}</span>
             <select title="speed" on:change=move |ev| s.speed.set(event_target_value(&ev).parse().unwrap_or(1.0))>
                 <option value="0.25">"¼×"</option>

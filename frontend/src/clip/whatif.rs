@@ -3,7 +3,8 @@
 //! For a set S at the current window the panel asks for P(go | S removed) (the chart's line)
 //! and P(go | S ∪ {k} removed) for every other object k (its bars), one request each, so the
 //! chart stays the paper's Fig. 5 of the world without S. Every set tried stays listed with
-//! its P(go): one click goes back to it (the What-If Tool's history).
+//! its P(go): one click goes back to it (the What-If Tool's history). Its controls give the
+//! focus back once clicked, so the keyboard shortcuts keep working.
 
 use causeway_core::TrackId;
 use causeway_core::api::{InterventionRequest, InterventionResponse};
@@ -155,8 +156,7 @@ pub fn WhatIfPanel(s: ClipState) -> impl IntoView {
         s.window.get().map(|_| {
             s.objects()
                 .into_iter()
-                .enumerate()
-                .map(|(i, t)| {
+                .map(|t| {
                     let colour = s.colour(t);
                     view! {
                         <label class="toggle" class:hover=move || s.hover.get() == Some(t)
@@ -165,7 +165,7 @@ pub fn WhatIfPanel(s: ClipState) -> impl IntoView {
                                 prop:checked=move || s.removed.with(|r| r.contains(&t))
                                 on:change=move |_| s.toggle_removed(t) />
                             <span class="swatch" style:background=colour></span>
-                            {format!("{} {}", if i < 9 { format!("{}.", i + 1) } else { String::new() }, s.track_name(t))}
+                            {match s.key_of(t) { Some(k) => format!("{k}. {}", s.track_name(t)), None => s.track_name(t) }}
                         </label>
                     }
                 })
@@ -201,7 +201,9 @@ pub fn WhatIfPanel(s: ClipState) -> impl IntoView {
         }
     };
     view! {
-        <div class="whatif" data-testid="whatif">
+        // A ticked checkbox gives the focus back: the next Space plays the clip (see
+        // `label::give_focus_back`).
+        <div class="whatif" data-testid="whatif" on:click=move |_| super::label::give_focus_back()>
             <div class="whatif-head">
                 <strong>"What if…"</strong>
                 <button class="link" title="R" on:click=move |_| s.removed.set(Vec::new())>"reset"</button>

@@ -33,6 +33,7 @@ pub mod auth;
 pub mod error;
 pub mod extract;
 pub mod files;
+pub mod listener;
 pub mod routes;
 pub mod uploads;
 
@@ -45,6 +46,9 @@ pub struct AppState {
     pub login: Arc<auth::LoginGuard>,
     /// The built frontend (`index.html` + wasm), if any.
     pub static_dir: Option<PathBuf>,
+    /// The browser reaches the server over https (TLS here, or at a reverse proxy): the
+    /// session cookie carries `Secure`.
+    pub secure_cookies: bool,
 }
 
 #[derive(Debug, OpenApi)]
@@ -61,6 +65,7 @@ pub struct AppState {
         routes::models,
         routes::list_clips,
         routes::clip,
+        routes::clip_by_name,
         routes::frame,
         routes::intervene,
         routes::timeline,
@@ -264,6 +269,10 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/models", get(routes::models))
         .route("/clips", get(routes::list_clips))
         .route("/clips/{id}", get(routes::clip))
+        .route(
+            "/datasets/{dataset}/clips/{name}",
+            get(routes::clip_by_name),
+        )
         .route("/clips/{id}/frames/{n}", get(routes::frame))
         .route("/clips/{id}/interventions", post(routes::intervene))
         .route("/clips/{id}/timeline", get(routes::timeline))

@@ -9,7 +9,7 @@ use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use axum::{Extension, Json};
 use causeway_core::api::{
-    ClipDetail, ClipKey, ClipList, DatasetInfo, ErrorBody, InterventionRequest,
+    ClipDetail, ClipKey, ClipList, ClipRef, DatasetInfo, ErrorBody, InterventionRequest,
     InterventionResponse, LabelChange, LabelSaved, LabelUpdate, MetricsResponse, ModelInfo, Role,
     Timeline, UndoRequest, UserInfo,
 };
@@ -195,6 +195,23 @@ pub async fn clip(
         .clip_detail(key, q.model.as_deref(), q.operator()?, caller.payer())
         .await?;
     Ok(Json((*detail).clone()))
+}
+
+// --- Clip names (issue 25) ------------------------------------------------------------------
+
+#[utoipa::path(get, path = "/api/datasets/{dataset}/clips/{name}", tag = "clips",
+    params(("dataset" = String, Path, description = "the data set's name (its manifest `name`)"),
+           ("name" = String, Path, description = "the clip's id within the data set, e.g. `clip-00616`")),
+    responses((status = 200, description = "the store key of the clip, for the `/api/clips/{id}` routes", body = ClipRef),
+              (status = 400, description = "the path is malformed", body = ErrorBody),
+              (status = 404, description = "no such data set, or no such clip in it", body = ErrorBody)))]
+pub async fn clip_by_name(
+    State(state): State<Arc<AppState>>,
+    Extension(caller): Extension<Caller>,
+    ApiPath((dataset, name)): ApiPath<(String, String)>,
+) -> ApiResult<Json<ClipRef>> {
+    caller.require(Role::Viewer)?;
+    Ok(Json(state.service.clip_by_name(&dataset, &name).await?))
 }
 
 #[utoipa::path(get, path = "/api/clips/{id}/frames/{n}", tag = "clips",

@@ -6,15 +6,22 @@
 //! ground-truth risk object (correct), names another (wrong), or says nothing (abstained; for
 //! a clip with no object to blame, saying nothing is correct). Ground truth is the reviewer's
 //! label where there is one, else the data set's.
+//!
+//! The verdict follows the evaluation table's *sample rule* ([`verdict_frame`]): a window whose
+//! last frame does not show the labelled risk object is no ground-truth sample for the table,
+//! so it is none for a clip's verdict either — the verdict moves to the nearest window of the
+//! labelled stop where the cause is visible, and a clip where it never is gets no verdict
+//! (the table skips it too). Otherwise a clip would count as wrong for judging a frame where
+//! the model could not have seen the cause.
 
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
 
 use causeway_core::api::{
-    Bucket, ClipDetail, ClipList, ClipListItem, ClipResults, Facets, FrameInfo, GroundTruth,
-    LOW_MARGIN, ModelRef, Provenance, ReviewLabel, TrackInfo, Verdict, WindowScores,
+    Bucket, ClipDetail, ClipJudgement, ClipList, ClipListItem, ClipResults, Facets, FrameInfo,
+    GroundTruth, LOW_MARGIN, ModelRef, Provenance, ReviewLabel, TrackInfo, Verdict, WindowScores,
 };
-use causeway_core::metrics::iou;
+use causeway_core::metrics::{self, iou};
 use causeway_core::{
     Cause, Clip, ClipId, Operator, RemovalSet, Scenario, Split, Track, TrackId, TrackScore,
     WindowRef, WindowResult, decision,
@@ -204,6 +211,63 @@ pub fn judged_frame_labelled(clip: &Clip, label: Option<&ReviewLabel>) -> u32 {
     }
 }
 
+/// Is the window ending at `end_frame` a ground-truth sample of the evaluation table
+/// (`causeway_core::metrics`' module doc, "Ground-truth sample"; its `Tally::add_clip` applies
+/// the same three tests inline): its last frame is a `stop` inside the labelled window
+/// ([`metrics::is_stop_window`]), the clip has risk objects, and one of them has a box there.
+/// `clip` is the clip with its effective ground truth ([`crate::evaluation::apply_label`]).
+pub fn is_ground_truth_sample(clip: &Clip, end_frame: u32) -> bool {
+    let window = WindowRef { end_frame, len: 1 };
+    metrics::is_stop_window(clip, window)
+        && !clip.risk_objects.is_empty()
+        && !clip.risk_boxes_at(end_frame).is_empty()
+}
+
+/// The window end a clip's verdict reads, by the table's sample rule: for a clip with risk
+/// objects, the scored window end (`ends`) that is a ground-truth sample and lies nearest
+/// before `labelled_frame` (the labelled window's judged frame), else the nearest after it;
+/// `None` when no scored window is a sample (the table skips such a clip: no verdict). A clip
+/// without risk objects (a light, a sign, nothing) is judged at `labelled_frame` itself: there
+/// the question is only whether the model blames an object, which the table counts as a false
+/// alarm in any window.
+pub fn verdict_frame(
+    effective: &Clip,
+    labelled_frame: u32,
+    ends: impl IntoIterator<Item = u32>,
+) -> Option<u32> {
+    if effective.risk_objects.is_empty() {
+        return Some(labelled_frame);
+    }
+    let samples: Vec<u32> = ends
+        .into_iter()
+        .filter(|&f| is_ground_truth_sample(effective, f))
+        .collect();
+    samples
+        .iter()
+        .copied()
+        .filter(|&f| f <= labelled_frame)
+        .max()
+        .or_else(|| {
+            samples
+                .iter()
+                .copied()
+                .filter(|&f| f > labelled_frame)
+                .min()
+        })
+}
+
+/// The clip with a reviewer's label applied as its ground truth (as the table applies it).
+fn effective_clip<'c>(clip: &'c Clip, label: Option<&ReviewLabel>) -> std::borrow::Cow<'c, Clip> {
+    match label {
+        Some(l) => {
+            let mut effective = clip.clone();
+            crate::evaluation::apply_label(&mut effective, &l.state);
+            std::borrow::Cow::Owned(effective)
+        }
+        None => std::borrow::Cow::Borrowed(clip),
+    }
+}
+
 /// The effective ground truth of a clip: the reviewer's label, else the data set's.
 pub fn effective_risk(clip: &Clip, label: Option<&ReviewLabel>) -> Vec<TrackId> {
     match label {
@@ -331,6 +395,33 @@ pub fn judge(
         buckets.push(Bucket::DisagreesWithReview);
     }
     Judgement { verdict, buckets }
+}
+
+/// A clip's judged window and judgement, shared by the list and the detail so that both say
+/// the same: the window the sample rule picks ([`verdict_frame`]) on a labelled clip, judged by
+/// `judge_window`; on an unlabelled clip the window of the judged frame (its numbers are shown)
+/// and no judgement.
+fn judge_clip<'w, W, J>(
+    clip: &Clip,
+    label: Option<&ReviewLabel>,
+    windows: &'w [W],
+    judged_frame: u32,
+    end_of: impl Fn(&W) -> u32 + Copy,
+    judge_window: impl FnOnce(&W) -> J,
+) -> (Option<&'w W>, Option<J>) {
+    let labelled = clip.is_labelled() || label.is_some();
+    if !labelled {
+        return (
+            decision::window_for_frame(windows, end_of, judged_frame),
+            None,
+        );
+    }
+    let effective = effective_clip(clip, label);
+    let frame = verdict_frame(&effective, judged_frame, windows.iter().map(end_of));
+    // A sample frame is a window's own end; a clip without risk objects keeps the usual
+    // lookup (the last window ending at or before its judged frame).
+    let window = frame.and_then(|f| decision::window_for_frame(windows, end_of, f));
+    (window, window.map(judge_window))
 }
 
 /// The URL of a clip's frame image.
@@ -667,12 +758,15 @@ impl Service {
                 // model's answer against: no verdict, no bucket, until someone labels it.
                 let labelled = clip.is_labelled() || label.is_some();
                 let judged_frame = judged_frame_labelled(clip, label);
-                let judged_window = by_clip.get(&clip.id).and_then(|w| {
-                    decision::window_for_frame(w, |r| r.window.end_frame, judged_frame)
-                });
-                let judged = judged_window
-                    .filter(|_| labelled)
-                    .map(|r| judge(clip, r, &truth, label, iou_at, self.threshold()));
+                let windows = by_clip.get(&clip.id).map(Vec::as_slice).unwrap_or_default();
+                let (judged_window, judged) = judge_clip(
+                    clip,
+                    label,
+                    windows,
+                    judged_frame,
+                    |r| r.window.end_frame,
+                    |r| judge(clip, r, &truth, label, iou_at, self.threshold()),
+                );
                 rows.push(ClipListItem {
                     id: loaded.key,
                     dataset: dataset.name.clone(),
@@ -737,6 +831,42 @@ impl Service {
         Ok(detail)
     }
 
+    /// The detail's judgement: the list's verdict and margin at the list's default IoU (0.5),
+    /// by the same rule ([`judge_clip`]).
+    fn detail_judgement(
+        &self,
+        clip: &Clip,
+        label: Option<&ReviewLabel>,
+        windows: &[WindowScores],
+    ) -> ClipJudgement {
+        let labelled_frame = judged_frame_labelled(clip, label);
+        let truth = effective_risk(clip, label);
+        let iou_at = iou_of_step(IOU_STEPS / 2);
+        let as_result = |w: &WindowScores| WindowResult {
+            clip: clip.id.clone(),
+            window: w.window,
+            factual_p_go: Some(w.factual_p_go),
+            scores: w.scores.clone(),
+            predicted: w.abstaining_risk_object,
+        };
+        let (window, judged) = judge_clip(
+            clip,
+            label,
+            windows,
+            labelled_frame,
+            |w| w.window.end_frame,
+            |w| judge(clip, &as_result(w), &truth, label, iou_at, self.threshold()),
+        );
+        ClipJudgement {
+            frame: window.map_or(labelled_frame, |w| w.window.end_frame),
+            labelled_frame,
+            labelled: clip.is_labelled() || label.is_some(),
+            verdict: judged.map(|j| j.verdict),
+            margin: window.and_then(|w| decision::margin(&w.scores)),
+            predicted: window.and_then(|w| w.abstaining_risk_object),
+        }
+    }
+
     async fn build_clip_detail(
         &self,
         key: ClipKey,
@@ -783,12 +913,14 @@ impl Service {
                 if let Some(w) = windows.first() {
                     window_len = w.window.len;
                 }
+                let judgement = self.detail_judgement(clip, label.as_ref(), &windows);
                 results = Some(ClipResults {
                     provenance,
                     stale: choice.stale,
                     attention: choice.attention,
                     threshold: self.threshold(),
                     windows,
+                    judgement,
                 });
             }
         }
@@ -859,6 +991,35 @@ fn api_text<T: serde::Serialize>(value: &T) -> String {
         Ok(serde_json::Value::String(s)) => s,
         Ok(other) => other.to_string(),
         Err(_) => String::new(),
+    }
+}
+
+// --- Clip names (issue 25) ------------------------------------------------------------------
+
+impl Service {
+    /// `GET /api/datasets/{dataset}/clips/{name}`: the store key of clip `name` of data set
+    /// `dataset`. A name that is not a valid clip id can name no clip, so it is a 404 too
+    /// (never a 400: the explorer only asks what a URL it was given means).
+    pub async fn clip_by_name(
+        &self,
+        dataset: &str,
+        name: &str,
+    ) -> Result<causeway_core::api::ClipRef> {
+        let Some(row) = db::datasets::find(self.db().pool(), dataset).await? else {
+            return Err(Error::NotFound(format!(
+                "no data set named {dataset:?} is imported"
+            )));
+        };
+        let missing = || Error::NotFound(format!("data set {dataset:?} has no clip {name:?}"));
+        let clip = ClipId::parse(name).map_err(|_| missing())?;
+        let key = db::clips::find(self.db().pool(), row.id, &clip)
+            .await?
+            .ok_or_else(missing)?;
+        Ok(causeway_core::api::ClipRef {
+            id: key,
+            dataset: row.name,
+            clip,
+        })
     }
 }
 
@@ -952,5 +1113,65 @@ mod tests {
         let covering = judge(&clip, &predicting(2), &truth, None, 0.5, 0.5);
         assert_eq!(covering.verdict, Verdict::Correct);
         assert_eq!(shown_risk_tracks(&clip), vec![TrackId(2)]);
+    }
+
+    /// A 10-frame clip stopping in frames 4–9 whose risk object (track 5) is visible in frames
+    /// 0–6 only: the labelled window's judged frame (9) does not show it.
+    fn cause_leaves_the_frame() -> Clip {
+        let mut clip = tracked_clip();
+        clip.ground_truth = None;
+        clip.labelled_window = Some(FrameRange { start: 4, end: 9 });
+        clip.frames = (0..10)
+            .map(|index| Frame {
+                behaviour: Some(if index >= 4 {
+                    Behaviour::Stop
+                } else {
+                    Behaviour::Go
+                }),
+                index,
+                ..clip.frames[0].clone()
+            })
+            .collect();
+        let mut risk = track(5, [10.0, 10.0, 30.0, 30.0]);
+        risk.boxes = (0..=6)
+            .map(|frame| TrackBox {
+                frame,
+                ..risk.boxes[0]
+            })
+            .collect();
+        clip.tracks = vec![risk, track(6, [100.0, 10.0, 130.0, 30.0])];
+        clip.risk_objects = vec![TrackId(5)];
+        clip
+    }
+
+    #[test]
+    fn the_verdict_skips_windows_where_the_labelled_cause_is_not_visible() {
+        let clip = cause_leaves_the_frame();
+        assert_eq!(judged_frame(&clip), 9);
+        // Frames 7–9 do not show track 5: the nearest earlier sample is frame 6.
+        assert_eq!(verdict_frame(&clip, 9, 2..10), Some(6));
+        // Frames before the stop are no samples (they are `go`): nothing earlier than 4.
+        assert!(!is_ground_truth_sample(&clip, 3));
+        assert_eq!(verdict_frame(&clip, 3, 2..10), Some(4));
+        // Scored only where the cause is out of view: no sample, no verdict (as the table).
+        assert_eq!(verdict_frame(&clip, 9, 7..10), None);
+        // A reviewer who names track 6 (visible everywhere) is judged at the labelled frame.
+        let mut relabelled = clip.clone();
+        relabelled.tracks[1].boxes = (0..10)
+            .map(|frame| TrackBox {
+                frame,
+                ..relabelled.tracks[1].boxes[0]
+            })
+            .collect();
+        relabelled.risk_objects = vec![TrackId(6)];
+        assert_eq!(verdict_frame(&relabelled, 9, 2..10), Some(9));
+    }
+
+    #[test]
+    fn a_clip_without_risk_objects_is_judged_at_its_labelled_frame() {
+        let mut clip = cause_leaves_the_frame();
+        clip.risk_objects.clear();
+        clip.cause = Some(Cause::TrafficLight);
+        assert_eq!(verdict_frame(&clip, 9, 7..10), Some(9));
     }
 }
