@@ -114,6 +114,15 @@ pub fn windows(clip: &Clip, len: u32) -> impl Iterator<Item = WindowRef> + '_ {
     })
 }
 
+/// Is this window a ground-truth sample, one that Acc scores: a stop window of a clip with
+/// risk objects whose boxes are drawn at the window's last frame. The table's rule, and the
+/// clip view's verdict follows it (`service::clips`), so the two cannot disagree.
+pub fn is_ground_truth_sample(clip: &Clip, window: WindowRef) -> bool {
+    is_stop_window(clip, window)
+        && !clip.risk_objects.is_empty()
+        && !clip.risk_boxes_at(window.end_frame).is_empty()
+}
+
 /// Is the window's last frame inside the labelled window and a `stop`?
 pub fn is_stop_window(clip: &Clip, window: WindowRef) -> bool {
     clip.labelled_window
@@ -406,7 +415,7 @@ impl Tally {
 
             // Acc: ground-truth samples. A risk object no track covers still counts: the
             // sample is the ground truth's, the prediction is whatever track the method chose.
-            if rule.ranks() && stop_window && !risk.is_empty() && !gt_boxes.is_empty() {
+            if rule.ranks() && is_ground_truth_sample(clip, window) {
                 self.samples += 1;
                 if let Some(found) = found {
                     self.samples_with_result += 1;

@@ -212,15 +212,12 @@ pub fn judged_frame_labelled(clip: &Clip, label: Option<&ReviewLabel>) -> u32 {
 }
 
 /// Is the window ending at `end_frame` a ground-truth sample of the evaluation table
-/// (`causeway_core::metrics`' module doc, "Ground-truth sample"; its `Tally::add_clip` applies
-/// the same three tests inline): its last frame is a `stop` inside the labelled window
-/// ([`metrics::is_stop_window`]), the clip has risk objects, and one of them has a box there.
+/// ([`metrics::is_ground_truth_sample`], the very test `Tally::add_clip` applies): its last
+/// frame is a `stop` inside the labelled window, the clip has risk objects, and one of them has
+/// a box there.
 /// `clip` is the clip with its effective ground truth ([`crate::evaluation::apply_label`]).
 pub fn is_ground_truth_sample(clip: &Clip, end_frame: u32) -> bool {
-    let window = WindowRef { end_frame, len: 1 };
-    metrics::is_stop_window(clip, window)
-        && !clip.risk_objects.is_empty()
-        && !clip.risk_boxes_at(end_frame).is_empty()
+    metrics::is_ground_truth_sample(clip, WindowRef { end_frame, len: 1 })
 }
 
 /// The window end a clip's verdict reads, by the table's sample rule: for a clip with risk
