@@ -441,14 +441,20 @@ fn ClipLoaded(d: ClipDetail) -> impl IntoView {
         })}
         <VerdictBar s=s />
         <div class="clip-main">
-            <div class="cell-player"><player::FramePlayer s=s /><OutOfFrame s=s /></div>
+            // The timeline stacks under the player in its own column, so the chart column's
+            // what-if and track list (tall on a clip with many objects) never push it below the
+            // fold at 1280×720.
+            <div class="cell-player">
+                <player::FramePlayer s=s />
+                <OutOfFrame s=s />
+                <div class="cell-timeline"><timeline::Timeline s=s /></div>
+            </div>
             <div class="cell-chart">
                 <risk_chart::RiskChart s=s />
                 <whatif::WhatIfPanel s=s />
                 <tracks::TrackList s=s />
             </div>
             <div class="cell-label"><label::LabelPanel s=s /></div>
-            <div class="cell-timeline"><timeline::Timeline s=s /></div>
         </div>
     }
 }
