@@ -17,9 +17,10 @@ Prints, per model (default: every intervention model with stored results):
    The store holds such passes only once someone asked for them; `--what-if URL` asks a
    `causeway serve` running on the same --db (its what-if route, which stores each pass).
 2. False alarms in clips with no risk object, split by what stopped the ego (`clips.cause`:
-   traffic_light, stop_sign, none), by the rule of `core/src/metrics.rs` (a window is flagged
-   when its factual P(go) <= 0.5 and some present track's removal gives P(go) > 0.5), and the
-   category of the flagged tracks.
+   traffic_light, stop_sign, none), by the one flag rule of `docs/metrics.md` ("One scoring rule
+   for every method"; `core/src/metrics.rs`): a window is flagged when its factual P(go) <= 0.5
+   and its *top* removal (ties to the lower track id) gives P(go) > 0.5 — at most one track per
+   window — and the category of the flagged track.
 
 Why a script and not `causeway evaluate`: these are questions about one benchmark's failure
 modes (which heights, which lights), for the model notes; the product's metrics stay in
@@ -55,6 +56,23 @@ def window_scores(db: sqlite3.Connection, sha: str, operator: str, clip: int
     ):
         out[(end, length)][removed] = p
     return out
+
+
+def flagged_track(factual: float, removals: dict[int, float]) -> int | None:
+    """The one track the model flags in a window, or None: the top removal (ties to the lower
+    id, NaN ignored; `causeway_train.evaluate.flagged_object`, `metrics.rs::top_scored`) when
+    the factual pass says stop and that removal says go. Inline rather than imported so that
+    this script keeps reading the store with the standard library only."""
+    if factual > THRESHOLD:
+        return None
+    best = None
+    for track in sorted(removals):
+        p = removals[track]
+        if p != p:  # NaN
+            continue
+        if best is None or p > removals[best]:
+            best = track
+    return best if best is not None and removals[best] > THRESHOLD else None
 
 
 def singles(scores: dict[str, float]) -> dict[int, float]:
@@ -121,10 +139,10 @@ def analyse(db: sqlite3.Connection, name: str, sha: str, operator: str, split: s
                 continue
             if not risk[clip]:
                 fa_windows[stopped_by] += 1
-                flagged = [t for t, p in removals.items() if factual <= THRESHOLD and p > THRESHOLD]
-                if flagged:
+                flagged = flagged_track(factual, removals)
+                if flagged is not None:
                     fa_flagged[stopped_by] += 1
-                    fa_categories.update(category[(clip, t)] for t in flagged)
+                    fa_categories[category[(clip, flagged)]] += 1
                 continue
             if start is None or not start <= window_end <= end or behaviour.get(window_end) != "stop":
                 continue
