@@ -49,13 +49,16 @@ pub enum Reaction {
     /// signalling car at a junction, with the ego's stop line as `zebra_x0`) and moves along
     /// its heading at `speed` for `travel` metres once the ego has stopped before the zebra
     /// (speed < 0.5 m/s, front behind `zebra_x0`), once the ego's rear has passed `zebra_x1`,
-    /// or at `give_up_s` at the latest.
+    /// or at `give_up_s` at the latest. `dwell_s` is how long the ego must have been
+    /// waiting first (0 for a pedestrian; in v3 a signalling car waits out the traffic of its
+    /// own street before it turns, so its pull-out comes after the labelled clip).
     CrossWhenEgoStops {
         speed: f64,
         travel: f64,
         zebra_x0: f64,
         zebra_x1: f64,
         give_up_s: f64,
+        dwell_s: f64,
     },
     /// Drives along its heading at `speed`; brakes at `decel` to stand with its front
     /// `stop_travel` metres from its start (its give-way line) and waits there until the ego's
@@ -122,6 +125,8 @@ pub struct ReactiveState {
     pub travelled: f64,
     pub speed: f64,
     pub released: bool,
+    /// Seconds the ego has been waiting before the zebra or line ([`Reaction::CrossWhenEgoStops`]).
+    pub waited_s: f64,
 }
 
 impl ReactiveState {
@@ -134,6 +139,7 @@ impl ReactiveState {
             travelled: 0.0,
             speed,
             released: false,
+            waited_s: 0.0,
         }
     }
 
@@ -161,10 +167,16 @@ impl ReactiveState {
                 zebra_x0,
                 zebra_x1,
                 give_up_s,
+                dwell_s,
             } => {
                 let ego_waits =
                     ego_speed < 0.5 && ego_front < zebra_x0 + 0.3 && ego_front > zebra_x0 - 30.0;
-                if ego_waits || ego_rear > zebra_x1 || t >= give_up_s {
+                if ego_waits {
+                    self.waited_s += dt;
+                }
+                // With `dwell_s` = 0 (pedestrians, v2) this is "the ego waits", as before round 2.
+                let waited_enough = ego_waits && self.waited_s >= dwell_s;
+                if waited_enough || ego_rear > zebra_x1 || t >= give_up_s {
                     self.released = true;
                 }
                 if self.released && self.travelled < travel {

@@ -249,9 +249,24 @@ pub fn generator_version() -> String {
     generator_version_of(crate::config::Generation::default())
 }
 
-/// `generator.version` of a data set drawn by `generation`, e.g. `0.1.0+v3`.
+/// Revision of the v3 scenes, bumped whenever v3's draws change, so that two v3 data sets of
+/// one seed that are not the same scenes never carry the same `generator.version`. Round 2
+/// (issue 24: the corner cars no longer hide each other, the signaller turns only after the
+/// clip, extra lit look-alikes) is `r2`; round 1 wrote a bare `+v3`.
+pub const V3_REVISION: &str = "r2";
+
+/// `generator.version` of a data set drawn by `generation`, e.g. `0.1.0+v2` or `0.1.0+v3.r2`.
 pub fn generator_version_of(generation: crate::config::Generation) -> String {
-    format!("{}+{}", env!("CARGO_PKG_VERSION"), generation.as_str())
+    match generation {
+        crate::config::Generation::V3 => format!(
+            "{}+{}.{V3_REVISION}",
+            env!("CARGO_PKG_VERSION"),
+            generation.as_str()
+        ),
+        crate::config::Generation::V2 => {
+            format!("{}+{}", env!("CARGO_PKG_VERSION"), generation.as_str())
+        }
+    }
 }
 
 /// The manifest of a data set whose clip `i` has scenario `scenarios[i]`.

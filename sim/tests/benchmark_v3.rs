@@ -10,7 +10,7 @@
 //! - **geometry-only**: a logistic regression on the last frame's box (position, size,
 //!   category), trained here on another seed's stop windows, scenario by scenario; at most 60
 //!   in crossing vehicle (issue 24's goal) and, for now, 65 in crossing pedestrian (the goal
-//!   is 60; see the bar's comment). In parked vehicle and congestion the cause's place is what
+//!   is 60 and is not met; see the bar's comment). In parked vehicle and congestion the cause's place is what
 //!   the scenario is, so those scores are printed without a bar.
 //!
 //! Clips are simulated without painting pixels ([`label_clip`]), so the test stays well under
@@ -292,9 +292,12 @@ fn box_geometry_and_brake_lamps_do_not_give_the_cause_away_in_benchmark_v3() {
             r.random
         );
         // Issue 24's goal is 60 in both crossing scenarios. Crossing vehicle meets it;
-        // crossing pedestrian does not yet (62.3 here, 67.7 on 40 clips: a pedestrian on the
-        // zebra in front of the ego is nearly always the cause while it waits), so its bar
-        // is the level reached, and it keeps that from slipping back.
+        // crossing pedestrian does not yet (round 2: 62.8 here). Where the cause's last-frame
+        // box is in the ego's lane the rule finds it in every window (76 of 76 here): while
+        // the ego still brakes, anyone in its path ahead is a cause by definition, so a
+        // same-place twin there would be a second cause; the twins at the kerbs and in the
+        // other lane hold the rule to 0–30 % where the cause stands or walks there. So its
+        // bar is the level reached, and it keeps that from slipping back.
         let bar = match r.scenario {
             Scenario::CrossingVehicle => Some(60.0),
             Scenario::CrossingPedestrian => Some(65.0),

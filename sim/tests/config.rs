@@ -92,7 +92,12 @@ fn a_v3_config_is_recorded_and_versioned_and_an_unknown_generation_is_refused() 
     assert_eq!(cfg.generation, causeway_sim::Generation::V3);
     let m = causeway_sim::dataset::manifest(9, &cfg, &[causeway_core::Scenario::Go]);
     let g = m.generator.expect("generator");
-    assert!(g.version.ends_with("+v3"), "{}", g.version);
+    assert!(
+        g.version
+            .ends_with(&format!("+v3.{}", causeway_sim::dataset::V3_REVISION)),
+        "{}",
+        g.version
+    );
     assert_eq!(g.config["generation"], "v3");
     let back: SimConfig = serde_json::from_value(g.config).expect("reads back");
     assert_eq!(back, cfg);

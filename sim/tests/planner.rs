@@ -212,6 +212,7 @@ fn the_ego_stops_for_a_pedestrian_waiting_at_a_zebra_who_then_crosses_and_it_dri
         zebra_x0: 60.0,
         zebra_x1: 63.5,
         give_up_s: 60.0,
+        dwell_s: 0.0,
     };
     let run = simulate(
         &w,

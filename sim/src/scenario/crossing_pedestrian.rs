@@ -100,6 +100,7 @@ pub(crate) fn kerb_waiter(b: &mut Builder, cw: Crosswalk, from_right: bool, role
         zebra_x0: cw.x0,
         zebra_x1: cw.x1,
         give_up_s: 40.0,
+        dwell_s: 0.0,
     };
     idx
 }
@@ -291,30 +292,62 @@ fn bystanders(b: &mut Builder, cw: Crosswalk, late_crosser: bool) {
     b.world = Some(world);
 }
 
+/// Share of v3 crossing-pedestrian clips with a pedestrian who has just crossed from the far
+/// kerb and stands at the near one, back to the road ([`same_place_twins`]).
+const JUST_CROSSED_SHARE: f64 = 0.8;
+
 /// Benchmark v3's same-place twins of the cause, in every variant: a pedestrian at the same
 /// zebra's kerb facing along the sidewalk (a waiting crosser faces the road: the pixels tell
-/// them apart, the box does not), and — except in the chain, whose ego is slower — a
-/// pedestrian who steps onto the zebra from the far kerb while the ego waits, so late that
-/// without the cause the ego would have been through before they came: on the zebra where a
-/// crossing cause walks, not a cause.
+/// them apart, the box does not); someone who has just crossed from the far kerb and stands
+/// at the near one with their back to the road (round 2); and — except in the chain, whose
+/// ego is slower — a pedestrian who steps onto the zebra from either kerb while the ego waits,
+/// so late that without the cause the ego would have been through before they came: on the
+/// zebra where a crossing cause walks, not a cause.
 fn same_place_twins(b: &mut Builder, cw: Crosswalk, late_crosser: bool) {
     let right = b.chance(0.5);
     b.kerb_loiterer(cw, right);
+    if b.chance(JUST_CROSSED_SHARE) {
+        // Round 2: someone who crossed from the far kerb before the ego came and steps up onto
+        // the near kerb, then stands there with their back to the road — where a kerb waiter
+        // from the right stands facing it. The box is the same; which way they face (and, while
+        // they still walk, which way they go) is in the pixels.
+        let hr = b.road.half_road();
+        let x = b.uniform(cw.x0 + 0.3, cw.x1 - 0.3);
+        let speed = b.uniform(0.75, 1.0);
+        let t_cleared = b.uniform(0.3, 1.2);
+        let (band_lo, _) = b.ego_band();
+        let exit_y = band_lo - 0.2 - PED_MARGIN;
+        let start = t_cleared - (hr + 0.5 - exit_y) / speed;
+        let m = b.walker(x, hr + 0.5, -FRAC_PI_2, speed, start, 2.0 * hr + 1.2);
+        b.add_pedestrian(None, m, Role::Distractor);
+    }
     if late_crosser && b.chance(0.8) {
         let t_free_clear = (cw.x1 + crate::ego::EGO_REAR) / b.v0();
         // They wait a step back from the kerb, beyond the planner's kerb reach (so not yet
         // "about to cross"), and reach the kerb only after a free ego has passed the zebra.
-        let t_conflict = t_free_clear + b.uniform(5.5, 7.5);
+        // Round 2: from either kerb. From the near (right) kerb they are in the ego's lane a
+        // step after leaving it — in front of the waiting ego, where a crossing cause walks
+        // (round 1 had the cause alone in the ego's lane in 97 % of such windows, and a
+        // last-frame box rule found it there). Their walk to the lane is shorter, so they set
+        // off sooner: still after a free ego's rear has passed the zebra.
+        let from_right = b.chance(0.5);
+        let delay = if from_right {
+            b.uniform(3.0, 4.5)
+        } else {
+            b.uniform(5.5, 7.5)
+        };
+        let t_conflict = t_free_clear + delay;
         let speed = b.uniform(1.1, 1.5);
         let x = b.uniform(cw.x0 + 0.4, cw.x1 - 0.4);
         let step_back = crate::ego::KERB_REACH_M - 0.1;
+        let y_shift = if from_right { -step_back } else { step_back };
         crosser(
             b,
             x,
-            false,
+            from_right,
             t_conflict,
             speed,
-            step_back,
+            y_shift,
             Some(false),
             Role::Distractor,
         );

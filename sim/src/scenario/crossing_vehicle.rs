@@ -66,21 +66,42 @@ pub(crate) fn build(b: &mut Builder) {
     b.world = Some(world);
 }
 
-/// Benchmark v3: the cause is told from its look-alikes by a pixel cue, not by its box. Every
-/// clip has a car standing at the right-hand corner of the cross street, nose to the junction,
-/// a driver at the wheel (brake lamps lit). In 75 % of the clips a second car waits beside it
-/// in the lane, and one of the two — either — has its left turn signal on: about to pull out, and
-/// having priority, it is the cause; the ego stops at its line and the car crosses once the
-/// ego stands ([`Reaction::CrossWhenEgoStops`]), while cross traffic from the left streams
-/// through in front of the waiting ego too late to matter. In the others nobody signals
-/// and the cause is a car (or cyclist) crossing from the right, past the corner car. So the
-/// corner car is the cause in some clips and not in others, and which of two waiting cars
-/// matters is written only in their lamps.
 /// Share of v3 clips whose cause is a signalling car. Above a half because a waiting ego
 /// makes long stop windows and the crossing cause short ones: near this share both kinds
 /// weigh alike among the scored windows.
 const SIGNALLING_SHARE: f64 = 0.75;
 
+/// How long the ego has stood at its line before the signalling car turns, seconds (drawn in
+/// this range). A clip is 10 s with its onset at frame 3–6, and the ego stands at the earliest
+/// 1.5 s after the onset, so a dwell of 8.5 s or more keeps the pull-out after the last frame:
+/// a signaller that moved inside the stop would be named by its motion alone (round 1 of the
+/// v3 notes, `models/results/v3/notes.md`: box-only 79–90 % on such windows).
+const SIGNALLER_DWELL_S: (f64, f64) = (8.5, 10.0);
+
+/// Where the corner car's nose stands, metres from the ego road's kerb (drawn in this range):
+/// crept into the cross street's crosswalk, as drivers do at a junction they cannot see into.
+/// Round 1 had both corner cars side by side at the line; from the ego's camera the car in
+/// the lane (nearer the ego) then hid the one by the kerb in most windows, and whichever stayed
+/// visible was usually the cause (notes.md). With the kerb-side car a car length further
+/// forward, the rays to it pass in front of the lane car, so both are seen
+/// (`sim/tests/crossing_vehicle_v3.rs`). Setting the lane car back instead does not work: at
+/// the ego's line a car set back leaves the 75° image on the right.
+const CORNER_NOSE_FROM_KERB_M: (f64, f64) = (0.4, 1.2);
+
+/// Benchmark v3: the cause is told from its look-alikes by a pixel cue, not by its box. Every
+/// clip has a car standing at the right-hand corner of the cross street, nose to the junction,
+/// a driver at the wheel (brake lamps lit), crept into the crosswalk. In 75 % of the clips a
+/// second car waits beside it at the line,
+/// and one of the two — either — has its left turn signal on: about to turn across the ego's
+/// path, and having priority, it is the cause; the ego stops at its line. The signaller first
+/// waits out the traffic of its own street (the cars from the ego's left that stream through
+/// in front of the waiting ego, too late to matter to a free ego) and pulls out only after the
+/// ego has waited [`SIGNALLER_DWELL_S`] — after the clip's last frame — so inside the labelled
+/// stop both corner cars stand still and only the signal tells them apart
+/// ([`Reaction::CrossWhenEgoStops`]). In the others nobody signals and the cause is a car (or
+/// cyclist) crossing from the right, past the corner car. So the corner car is the cause in
+/// some clips and not in others, and which of two waiting cars matters is written only in
+/// their lamps.
 fn build_v3(b: &mut Builder) {
     let t_arr = b.uniform(6.0, 8.0);
     let xi = b.arrival(t_arr) + b.road.lane_w;
@@ -91,11 +112,15 @@ fn build_v3(b: &mut Builder) {
     let lane_w = b.road.lane_w;
     let signalling = b.chance(SIGNALLING_SHARE);
     let strip_x = |w: f64, b: &mut Builder| xi + hr - w / 2.0 - b.uniform(0.1, 0.3);
-    let corner = waiting_car(b, strip_x);
+    let corner_nose = b.uniform(CORNER_NOSE_FROM_KERB_M.0, CORNER_NOSE_FROM_KERB_M.1);
+    let corner = waiting_car(b, strip_x, corner_nose);
     let cause = if signalling {
-        let beside = waiting_car(b, |_, b: &mut Builder| {
-            xi + lane_w / 2.0 + b.uniform(-0.2, 0.2)
-        });
+        let at_line = CROSSWALK_DEPTH + b.uniform(-0.5, 1.0);
+        let beside = waiting_car(
+            b,
+            |_, b: &mut Builder| xi + lane_w / 2.0 + b.uniform(-0.2, 0.2),
+            at_line,
+        );
         let signaller = if b.chance(0.5) { corner } else { beside };
         let l = b.agents[signaller].length;
         b.agents[signaller].role = Role::Cause;
@@ -107,6 +132,7 @@ fn build_v3(b: &mut Builder) {
             zebra_x0: world.stop_line_x().unwrap_or(xi - hr),
             zebra_x1: xi + hr,
             give_up_s: 40.0,
+            dwell_s: b.uniform(SIGNALLER_DWELL_S.0, SIGNALLER_DWELL_S.1),
         };
         // Cross traffic from the left passes in front of the waiting ego, seen side-on in
         // the junction as a crossing cause is, yet 3.5 s or more after a free ego would have
@@ -177,7 +203,34 @@ fn build_v3(b: &mut Builder) {
     b.agents[turner].trajectory =
         Motion::stationary(turner_x, turner_y, std::f64::consts::PI).sample(b.dt, b.steps);
     b.agents[turner].turn_signal = b.chance(0.5);
-    // A van parked at the near left corner, across the road before the junction: nearer and
+    // Round 2: more standing cars with a driver (lamps lit), so that "a lit car" names no one
+    // once the signaller stands still through the stop: a car queued behind the turner (70 %),
+    // and one stopped at the kerb beyond the junction on the right (someone being dropped off).
+    let mut oncoming_clear_to = turner_x + tl;
+    let mut no_parking = Vec::new();
+    if b.chance(0.7) {
+        let queued = b.add_vehicle(
+            Kind::Car,
+            Motion::stationary(0.0, 0.0, 0.0),
+            Role::Distractor,
+        );
+        let ql = b.agents[queued].length;
+        let qx = turner_x + tl / 2.0 + b.uniform(1.5, 3.0) + ql / 2.0;
+        let qy = b.road.oncoming_lane_y() + b.uniform(-0.3, 0.1);
+        b.agents[queued].trajectory =
+            Motion::stationary(qx, qy, std::f64::consts::PI).sample(b.dt, b.steps);
+        oncoming_clear_to = qx + ql;
+    }
+    {
+        let kind = if b.chance(0.3) { Kind::Suv } else { Kind::Car };
+        let stopped = b.add_vehicle(kind, Motion::stationary(0.0, 0.0, 0.0), Role::Distractor);
+        let (sl, sw) = (b.agents[stopped].length, b.agents[stopped].width);
+        let sx = xi + hr + CROSSWALK_DEPTH + b.uniform(2.0, 8.0) + sl / 2.0;
+        b.agents[stopped].trajectory =
+            Motion::stationary(sx, -hr + sw / 2.0 + 0.2, 0.0).sample(b.dt, b.steps);
+        no_parking.push((sx - sl / 2.0 - 3.0, sx + sl / 2.0 + 3.0));
+    }
+    // A van standing at the near left corner, across the road before the junction: nearer and
     // larger than either car while the ego waits at its line.
     let van = b.add_vehicle(
         Kind::Suv,
@@ -188,7 +241,8 @@ fn build_v3(b: &mut Builder) {
     let vx = xi - hr - CROSSWALK_DEPTH - b.uniform(1.0, 4.0) - vl / 2.0;
     b.agents[van].trajectory =
         Motion::stationary(vx, hr - vw / 2.0 - 0.2, std::f64::consts::PI).sample(b.dt, b.steps);
-    b.park(van);
+    // Round 2: a delivery van with its driver in the cab (lamps lit, like every standing car
+    // with a driver), no longer parked and dark: one more lit car that is no cause.
     if b.chance(0.6) {
         let beyond = xi + hr + CROSSWALK_DEPTH + b.uniform(2.0, 15.0);
         b.roadway_bystander(&world, beyond, beyond + 4.0);
@@ -198,22 +252,23 @@ fn build_v3(b: &mut Builder) {
         &world,
         &Distractors {
             busy_approaches: vec![Approach::Northbound, Approach::Southbound],
-            oncoming_keep_clear: Some(((xi - hr - 10.0, turner_x + tl), (0.0, 30.0))),
-            ..Distractors::default()
+            oncoming_keep_clear: Some(((xi - hr - 10.0, oncoming_clear_to), (0.0, 30.0))),
+            no_parking,
         },
     );
     b.world = Some(world);
 }
 
-/// A car standing on the cross street's right-hand approach, nose to the junction at the
-/// crosswalk, at `x(width)`: a driver waiting (brake lamps lit under v3), no signal yet.
-fn waiting_car(b: &mut Builder, x: impl Fn(f64, &mut Builder) -> f64) -> usize {
+/// A car standing on the cross street's right-hand approach, nose to the junction `nose`
+/// metres from the ego road's kerb (the line is [`CROSSWALK_DEPTH`] back), at `x(width)`: a
+/// driver waiting (brake lamps lit under v3), no signal yet.
+fn waiting_car(b: &mut Builder, x: impl Fn(f64, &mut Builder) -> f64, nose: f64) -> usize {
     let hr = b.road.half_road();
     let kind = if b.chance(0.3) { Kind::Suv } else { Kind::Car };
     let idx = b.add_vehicle(kind, Motion::stationary(0.0, 0.0, 0.0), Role::Distractor);
     let (l, w) = (b.agents[idx].length, b.agents[idx].width);
     let x = x(w, b);
-    let y = -(hr + CROSSWALK_DEPTH + b.uniform(-0.5, 1.0) + l / 2.0);
+    let y = -(hr + nose + l / 2.0);
     b.agents[idx].trajectory = Motion::stationary(x, y, FRAC_PI_2).sample(b.dt, b.steps);
     idx
 }
