@@ -495,6 +495,11 @@ pub struct ClipDetail {
     pub available: Vec<(ModelRef, Operator)>,
     /// The model's window length T (frames per window).
     pub window_len: u32,
+    /// Why this clip's pictures cannot be shown, in plain words, when its frame files are not
+    /// on disk (for example `causeway demo` keeps only the test split's frames); `None` when
+    /// they are there. The boxes, labels and stored results are still shown.
+    #[serde(default)]
+    pub frames_missing: Option<String>,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -775,6 +780,84 @@ pub struct JobList {
     pub jobs: Vec<JobInfo>,
     /// The largest upload the server accepts, in bytes (`causeway serve --max-upload-bytes`).
     pub max_upload_bytes: u64,
+}
+
+// ---- Two models on the same clips (issue 26, engineer H) ----
+
+/// One clip under models A and B: each one's verdict, answer and P(go) at its judged window
+/// (the clip list's, [`ClipListItem`]), and how B's verdict relates to A's
+/// ([`crate::paired::PairedClass`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ClipDiff {
+    pub id: ClipKey,
+    pub dataset: String,
+    pub clip: ClipId,
+    pub scenario: Scenario,
+    pub split: Split,
+    pub verdict_a: Option<Verdict>,
+    pub verdict_b: Option<Verdict>,
+    /// `None` unless both models have a verdict (scored, with ground truth to judge by).
+    pub class: Option<crate::paired::PairedClass>,
+    /// B names another risk object than A (or one where A names none, or none where A does),
+    /// whatever the verdicts; `false` unless both models scored the clip.
+    pub changed_object: bool,
+    pub predicted_a: Option<TrackId>,
+    pub predicted_b: Option<TrackId>,
+    /// Each model's factual P(go) at its judged window.
+    pub p_go_a: Option<f32>,
+    pub p_go_b: Option<f32>,
+    /// |P(go) of B − P(go) of A| at the judged window; `None` unless both scored the clip.
+    pub delta_p_go: Option<f32>,
+}
+
+/// One row of the paired table: the clips of a scenario (or all of them) with a verdict under
+/// both models, and McNemar's test on the discordant ones.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct PairedRow {
+    /// `None`: every scenario together.
+    pub scenario: Option<Scenario>,
+    #[serde(flatten)]
+    pub counts: crate::paired::PairedCounts,
+    pub mcnemar: crate::paired::McNemar,
+}
+
+/// `GET /api/compare`: models A and B on the clips of one split.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ModelComparison {
+    pub a: ModelRef,
+    pub b: ModelRef,
+    /// The operator each model's results are read under (an attention model has only its
+    /// factual pass, stored under conv-mask).
+    pub operator_a: Operator,
+    pub operator_b: Operator,
+    pub dataset: Option<String>,
+    pub split: Split,
+    /// Every clip of the data set(s) and split, in the store's order.
+    pub clips: Vec<ClipDiff>,
+    /// One row per scenario with at least one clip, in scenario order.
+    pub scenarios: Vec<PairedRow>,
+    pub all: PairedRow,
+}
+
+/// `GET /api/compare/clips`: the clip list of model A (every `/api/clips` filter applies to
+/// A's verdicts), each clip with its diff against model B, and the `changed` facet.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ComparedClips {
+    /// A's page; its facets count A's filtered clips before the `changed` choice.
+    pub list: ClipList,
+    /// The diff of each item of `list.items`, in the same order.
+    pub diffs: Vec<ClipDiff>,
+    /// `fixed`, `broken`, `still_wrong`, `changed_object`: how many of the filtered clips
+    /// (before the `changed` choice) are in each; a clip may count in a class and in
+    /// `changed_object`.
+    #[cfg_attr(feature = "openapi", schema(schema_with = openapi_pairs::value_counts))]
+    pub changed: Vec<(String, u64)>,
+    pub b: ModelRef,
+    pub operator_b: Operator,
 }
 
 // ---- OpenAPI schemas of the two-element arrays (issue 27, engineer A) ----

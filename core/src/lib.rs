@@ -9,13 +9,21 @@
 //! Causeway crate and on nothing that cannot compile to `wasm32-unknown-unknown`. File I/O
 //! lives in [`io`], which the frontend simply does not call.
 
+pub mod agreement; // issue 26 item 3: Cohen's kappa, disagreement queue bodies
 pub mod api;
 pub mod dataset;
 pub mod decision;
+// Issue 26 items 4–5 (engineer J): flip frames and the remappable key map.
+pub mod flips;
 pub mod ids;
 pub mod inference;
 pub mod io;
+pub mod keymap;
 pub mod metrics;
+// Issue 26 item 1 (engineer G): the presenter's words, shared with the narrated export.
+pub mod narration;
+/// Two models on the same clips: fixed / broken / still wrong, McNemar (issue 26, H).
+pub mod paired;
 pub mod table;
 pub mod tracking_metrics;
 pub mod validate;

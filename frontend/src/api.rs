@@ -110,10 +110,33 @@ pub async fn get<T: DeserializeOwned>(url: &str) -> Result<T, ApiError> {
     decode(resp).await
 }
 
+// --- Engineer G (issue 26 item 1): a binary download, the presenter's narrated export ------
+
+/// `GET url` → its body's bytes (a GIF, an MP4); a failure is worded as [`get`]'s, from the
+/// server's JSON error.
+pub async fn get_bytes(url: &str) -> Result<Vec<u8>, ApiError> {
+    let resp = Request::get(url).send().await.map_err(ApiError::network)?;
+    if (200..300).contains(&resp.status()) {
+        return resp.binary().await.map_err(ApiError::network);
+    }
+    let status = resp.status();
+    Err(decode::<serde_json::Value>(resp)
+        .await
+        .err()
+        .unwrap_or_else(|| ApiError {
+            status,
+            code: "http".into(),
+            message: format!("The server answered {status}."),
+            current: None,
+        }))
+}
+
 #[derive(Debug, Clone, Copy)]
 pub enum Method {
     Post,
     Put,
+    /// `DELETE` (a reset: the key map's, issue 26).
+    Delete,
 }
 
 /// A state-changing request with a JSON body, the CSRF header, and up to three retries when
@@ -129,6 +152,7 @@ pub async fn send<B: Serialize, T: DeserializeOwned>(
         let builder = match method {
             Method::Post => Request::post(url),
             Method::Put => Request::put(url),
+            Method::Delete => Request::delete(url),
         };
         let request = builder
             .header("X-CSRF-Token", &token)

@@ -18,6 +18,8 @@ pub fn App() -> impl IntoView {
     let session = Session::start();
     provide_context(session);
     session.reload();
+    // Issue 26: the user's key map, loaded per login.
+    crate::settings::provide_keymap();
 
     // A named clip whose key is known is the keyed page (see `route`): renaming the URL of an
     // open clip never rebuilds it.
@@ -43,10 +45,10 @@ pub fn App() -> impl IntoView {
         if crate::clip::keys::typing_in_a_field(&ev) {
             return;
         }
-        match ev.key().as_str() {
-            "?" => session.help_open.update(|o| *o = !*o),
-            "Escape" => session.help_open.set(false),
-            _ => {}
+        if ev.key() == "Escape" {
+            session.help_open.set(false);
+        } else if crate::settings::is_help_key(&ev) {
+            session.help_open.update(|o| *o = !*o);
         }
     });
 
@@ -71,6 +73,8 @@ pub fn App() -> impl IntoView {
                         view! { <ResolveClip dataset=dataset clip=clip /> }.into_any()
                     }
                     Page::Login => view! { <crate::login::LoginPage /> }.into_any(),
+                    Page::Settings => view! { <crate::settings::SettingsPage /> }.into_any(),
+                    Page::Queue => view! { <crate::queue::QueuePage /> }.into_any(),
                     Page::NotFound => view! {
                         <p class="error">"There is no such page. "<a href="/">"Go to the overview."</a></p>
                     }
@@ -79,7 +83,7 @@ pub fn App() -> impl IntoView {
             }}
         </main>
         <Show when=move || session.help_open.get()>
-            <KeyboardHelp />
+            <crate::settings::KeyboardHelp />
         </Show>
     }
 }
@@ -141,8 +145,10 @@ fn Header(page: Memo<Page>) -> impl IntoView {
                 >
                     "Clips"
                 </a>
+                <a href="/queue" data-testid="nav-queue" class:active=move || page.get() == Page::Queue>"Queue"</a>
             </nav>
             <span class="spacer"></span>
+            <a href="/settings" data-testid="nav-settings" class:active=move || page.get() == Page::Settings title="your keys">"Settings"</a>
             <button class="link" title="Keyboard shortcuts (?)" on:click=move |_| session.help_open.update(|o| *o = !*o)>
                 "Keys ?"
             </button>
@@ -165,65 +171,5 @@ fn Header(page: Memo<Page>) -> impl IntoView {
                     })
             }}
         </header>
-    }
-}
-
-/// Every shortcut, as the `?` key shows it.
-pub const SHORTCUTS: &[(&str, &str)] = &[
-    (
-        "Space",
-        "play / pause (always: a focused checkbox or button never takes it)",
-    ),
-    ("← / →  or  , / .  or  D / F", "previous / next frame"),
-    ("Shift+← / Shift+→", "jump one window back / forward"),
-    ("Home / End", "first / last frame"),
-    (
-        "[ / ]",
-        "the driver stops from / until this frame (or drag the scrubber's handles)",
-    ),
-    (
-        "1 – 9, 0, B C I M Q S T V X Y Z",
-        "each object's own key for the whole clip, in the order of the track list (its key is on its row): in label mode it sets the risk object (Shift adds it); outside it, inspects the object and shows a frame where it is visible",
-    ),
-    (
-        "L / P / O / N",
-        "no object: traffic light / stop sign / other / nothing",
-    ),
-    (
-        "E",
-        "label mode on / off: in it a click on a box sets the risk object; outside it a click only inspects",
-    ),
-    ("A", "toggle ambiguous"),
-    ("U", "undo the last label change"),
-    ("H", "show the label's history"),
-    (
-        "W",
-        "what-if: remove the hovered object (again: put it back)",
-    ),
-    ("R", "what-if: reset to no intervention"),
-    (
-        "G",
-        "ground-truth boxes over a tracker's tracks (data sets made by causeway track)",
-    ),
-    ("J / K", "next / previous clip in the current filter"),
-    ("?", "this overlay; Esc closes it"),
-];
-
-#[component]
-fn KeyboardHelp() -> impl IntoView {
-    let session = session();
-    view! {
-        <div class="overlay" on:click=move |_| session.help_open.set(false)>
-            <div class="dialog" data-testid="help" on:click=|ev| ev.stop_propagation()>
-                <h2>"Keyboard shortcuts"</h2>
-                <table class="keys">
-                    {SHORTCUTS
-                        .iter()
-                        .map(|(k, what)| view! { <tr><td><kbd>{*k}</kbd></td><td>{*what}</td></tr> })
-                        .collect_view()}
-                </table>
-                <p class="hint">"Press ? or Esc to close."</p>
-            </div>
-        </div>
     }
 }

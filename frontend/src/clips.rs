@@ -6,13 +6,21 @@
 //! and shared, and J / K in the clip view walk the same list. A card's link carries the filter
 //! too (`filter=`, [`crate::session::FILTER_KEY`]), so a reload of the clip keeps "3 of 7".
 //!
+//! Two models (issue 26 item 2): with a model B chosen (`model_b=`), the grid is A's list from
+//! `/api/compare/clips` (every filter still applies to A's verdicts), each card carries B's
+//! verdict and how it relates to A's, the sidebar gains the "changed" facet (fixed, broken,
+//! still wrong, changed its risk object) and the sort by |ΔP(go)| between the two. The other
+//! facets then count A's filtered clips before the "changed" choice.
+//!
 //! Opened without a split, the grid shows the split the model has results for when another
 //! split has none ([`scored_split`]): a reviewer came to see verdicts, not hundreds of "not
 //! scored yet" cards. The choice is written into the URL and said above the grid; clearing the
 //! split filter shows every clip.
 
 use causeway_core::Operator;
-use causeway_core::api::{ClipList, ClipListItem, DatasetInfo, ModelInfo, Verdict};
+use causeway_core::api::{
+    ClipDiff, ClipList, ClipListItem, ComparedClips, DatasetInfo, ModelInfo, ModelRef, Verdict,
+};
 use leptos::prelude::*;
 use leptos::task::spawn_local;
 
@@ -38,7 +46,31 @@ pub const FILTER_KEYS: &[&str] = &[
     "bucket",
     "labelled",
     "sort",
+    // Two models (issue 26): model B and the "changed" facet.
+    "model_b",
+    "changed",
 ];
+
+/// What the grid knows of model B (when one is chosen): each shown clip's diff, the "changed"
+/// facet's counts, and which model B is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    pub diffs: Vec<ClipDiff>,
+    pub changed: Vec<(String, u64)>,
+    pub b: ModelRef,
+}
+
+/// The "changed" facet's values in words: always as "model B" against "model A".
+pub fn changed_words(value: &str) -> String {
+    match value {
+        "fixed" => "fixed by B (A wrong, B right)".into(),
+        "broken" => "broken by B (A right, B wrong)".into(),
+        "still_wrong" => "still wrong (neither right)".into(),
+        "both_right" => "both right".into(),
+        "changed_object" => "B names another risk object".into(),
+        other => words(other),
+    }
+}
 
 /// The query of `pairs` switched to one queue tab: `Some("false")` the clips that need a
 /// label, `Some("true")` the labelled ones, `None` all. The "needs a label" queue comes in its
@@ -162,6 +194,7 @@ pub fn ClipsPage() -> impl IntoView {
                 .unwrap_or(0),
         )
     });
+    let comparison = RwSignal::new(None::<Comparison>);
     let generation = StoredValue::new(0u64);
     Effect::new(move |_| {
         crate::upload::imports().track(); // an upload's clips were imported: fetch again
@@ -172,20 +205,42 @@ pub fn ClipsPage() -> impl IntoView {
         session.last_filter.set(filter.clone());
         generation.update_value(|g| *g += 1);
         let mine = generation.get_value();
+        let compared = route::get(&route::parse_query(&filter), "model_b").is_some();
         spawn_local(async move {
             let sep = if filter.is_empty() { "" } else { "&" };
-            let r = api::get::<ClipList>(&format!(
-                "/api/clips?{filter}{sep}limit={PAGE}&offset={offset}"
-            ))
-            .await;
+            let (r, c) = if compared {
+                // A's list with each clip's diff against B (the same filters, plus `changed`).
+                match api::get::<ComparedClips>(&format!(
+                    "/api/compare/clips?{filter}{sep}limit={PAGE}&offset={offset}"
+                ))
+                .await
+                {
+                    Ok(got) => (
+                        Ok(got.list),
+                        Some(Comparison {
+                            diffs: got.diffs,
+                            changed: got.changed,
+                            b: got.b,
+                        }),
+                    ),
+                    Err(e) => (Err(e), None),
+                }
+            } else {
+                let r = api::get::<ClipList>(&format!(
+                    "/api/clips?{filter}{sep}limit={PAGE}&offset={offset}"
+                ))
+                .await;
+                (r, None)
+            };
             if generation.try_get_value() == Some(mine) {
+                comparison.set(c);
                 list.set(Some(r));
             }
         });
     });
     view! {
         <div class="clips-layout">
-            <FilterSidebar list=list datasets=datasets models=models />
+            <FilterSidebar list=list datasets=datasets models=models comparison=comparison />
             <section class="clip-grid-wrap">
                 <crate::upload::UploadPanel />
                 <QueueTabs list=list />
@@ -197,7 +252,7 @@ pub fn ClipsPage() -> impl IntoView {
                 {move || match list.get() {
                     None => view! { <p class="loading">"Loading clips…"</p> }.into_any(),
                     Some(Err(e)) => view! { <p class="error">{e.message}</p> }.into_any(),
-                    Some(Ok(l)) => view! { <ClipGrid list=l offset=query.get().1 /> }.into_any(),
+                    Some(Ok(l)) => view! { <ClipGrid list=l offset=query.get().1 comparison=comparison.get_untracked() /> }.into_any(),
                 }}
             </section>
         </div>
@@ -278,6 +333,7 @@ fn FacetGroup(title: &'static str, key: &'static str, values: Vec<(String, u64)>
                         // No verdict: no model result, or no ground truth to judge it by.
                         ("verdict", "no result") => "no verdict".to_owned(),
                         ("cause", "unlabelled") => "no ground truth".to_owned(),
+                        ("changed", v) => changed_words(v),
                         _ => words(&value),
                     };
                     view! {
@@ -343,7 +399,9 @@ fn FilterSidebar(
     list: RwSignal<Option<Result<ClipList, api::ApiError>>>,
     datasets: RwSignal<Vec<DatasetInfo>>,
     models: RwSignal<Vec<ModelInfo>>,
+    comparison: RwSignal<Option<Comparison>>,
 ) -> impl IntoView {
+    let loc = route::location();
     let dataset_options = Signal::derive(move || {
         datasets
             .get()
@@ -379,23 +437,30 @@ fn FilterSidebar(
             .map(|m| (m.to_string(), format!("below {m}")))
             .collect()
     });
-    let sort_options = Signal::derive(|| {
-        [
+    let sort_options = Signal::derive(move || {
+        let mut options = vec![
             ("clip", "clip id"),
             ("margin", "margin, smallest first"),
             ("-margin", "margin, largest first"),
             ("p_go", "factual P(go), lowest first"),
             ("scenario", "scenario"),
             ("uncertain", "model least sure first"),
-        ]
-        .iter()
-        .map(|(v, l)| (v.to_string(), l.to_string()))
-        .collect()
+        ];
+        // Only with a model B: |ΔP(go)| between the two at each one's judged window.
+        if route::get(&loc.pairs(), "model_b").is_some() {
+            options.push(("-delta_p_go", "|ΔP(go)| A vs B, largest first"));
+            options.push(("delta_p_go", "|ΔP(go)| A vs B, smallest first"));
+        }
+        options
+            .iter()
+            .map(|(v, l)| (v.to_string(), l.to_string()))
+            .collect()
     });
     view! {
         <aside class="sidebar" data-testid="filters">
             <SelectFilter title="Data set" key="dataset" options=dataset_options any="all data sets" />
-            <SelectFilter title="Model" key="model" options=model_options any="first served model" />
+            <SelectFilter title="Model (A)" key="model" options=model_options any="first served model" />
+            <SelectFilter title="Compare with model B" key="model_b" options=model_options any="no model B" />
             <SelectFilter title="Operator" key="operator" options=operator_options any="conv-mask (default)" />
             <SelectFilter title="Margin" key="margin_below" options=margin_options any="any margin" />
             <SelectFilter title="Sort" key="sort" options=sort_options any="clip id" />
@@ -403,8 +468,11 @@ fn FilterSidebar(
                 list.with(|l| match l {
                     Some(Ok(l)) => {
                         let f = l.facets.clone();
+                        let changed = comparison.get().map(|c| c.changed);
+                        let compared = changed.is_some();
                         view! {
-                            <FacetGroup title="Verdict" key="verdict" values=f.verdict />
+                            {changed.map(|values| view! { <FacetGroup title="Changed, A → B" key="changed" values=values /> })}
+                            <FacetGroup title=if compared { "Verdict of model A" } else { "Verdict" } key="verdict" values=f.verdict />
                             <FacetGroup title="Triage" key="bucket" values=f.bucket />
                             <FacetGroup title="Scenario" key="scenario" values=f.scenario />
                             <FacetGroup title="Cause" key="cause" values=f.cause />
@@ -433,7 +501,7 @@ fn verdict_words(v: Option<Verdict>, labelled: bool) -> (&'static str, &'static 
 }
 
 #[component]
-fn ClipGrid(list: ClipList, offset: u64) -> impl IntoView {
+fn ClipGrid(list: ClipList, offset: u64, comparison: Option<Comparison>) -> impl IntoView {
     let loc = route::location();
     let total = list.total;
     let shown = list.items.len() as u64;
@@ -444,7 +512,15 @@ fn ClipGrid(list: ClipList, offset: u64) -> impl IntoView {
             m.name,
             list.operator.as_str()
         ),
-        Some(m) => format!("verdicts of {} · {}", m.name, list.operator.as_str()),
+        Some(m) => match &comparison {
+            Some(c) => format!(
+                "model A: {} · {}; each card also says what model B ({}) answers",
+                m.name,
+                list.operator.as_str(),
+                c.b.name
+            ),
+            None => format!("verdicts of {} · {}", m.name, list.operator.as_str()),
+        },
         None => "no model has results for these clips yet".into(),
     };
     let page_link = move |to: u64| {
@@ -476,20 +552,26 @@ fn ClipGrid(list: ClipList, offset: u64) -> impl IntoView {
             {(offset + shown < total).then(|| view! { <a class="button" href=page_link(offset + PAGE)>"next →"</a> })}
         </div>
         <div class="clip-grid">
-            {list.items.into_iter().map(|item| view! { <ClipCard item=item /> }).collect_view()}
+            {list.items.into_iter().map(|item| {
+                let diff = comparison.as_ref().and_then(|c| c.diffs.iter().find(|d| d.id == item.id).cloned());
+                view! { <ClipCard item=item diff=diff /> }
+            }).collect_view()}
         </div>
     }
     .into_any()
 }
 
 #[component]
-fn ClipCard(item: ClipListItem) -> impl IntoView {
+fn ClipCard(item: ClipListItem, diff: Option<ClipDiff>) -> impl IntoView {
     let loc = route::location();
     let (class, words_) = verdict_words(item.verdict, item.labelled);
+    // Beside model B's lines, model A's own are named as A's.
+    let whose_a = if diff.is_some() { "A: " } else { "" };
+    let words_ = format!("{whose_a}{words_}");
     let pairs = loc.pairs_untracked();
     let mut carry: Vec<(String, String)> = pairs
         .iter()
-        .filter(|(k, _)| k == "model" || k == "operator")
+        .filter(|(k, _)| k == "model" || k == "operator" || k == "model_b")
         .cloned()
         .collect();
     // The filter the card was found in, so the clip's "n of m" and J / K survive a reload.
@@ -512,12 +594,24 @@ fn ClipCard(item: ClipListItem) -> impl IntoView {
         .factual_p_go
         .map(|p| {
             let whose = if item.labelled { "" } else { "model " };
-            format!("{whose}P(go) {}", percent(p as f64))
+            format!("{whose_a}{whose}P(go) {}", percent(p as f64))
         })
         .unwrap_or_default();
+    let thumbnail_missing = RwSignal::new(false);
+    let thumbnail = item.thumbnail.clone();
+    let clip_name = item.clip.to_string();
     view! {
         <a class="clip-card" href=href data-testid="clip-card" data-verdict=class data-labelled=item.labelled.to_string() data-clip=item.clip.to_string()>
-            <img src=item.thumbnail.clone() alt=format!("clip {}", item.clip) loading="lazy" />
+            // A frame file that is not on disk (the demo keeps only the test split's) shows a
+            // plain "no picture" tile, not a broken image; the clip view says why.
+            {move || if thumbnail_missing.get() {
+                view! { <span class="thumb-missing">"no picture on disk"</span> }.into_any()
+            } else {
+                view! {
+                    <img src=thumbnail.clone() alt=format!("clip {clip_name}") loading="lazy"
+                        on:error=move |_| thumbnail_missing.set(true) />
+                }.into_any()
+            }}
             <div class="card-text">
                 <strong>{item.clip.to_string()}</strong>
                 <span class=format!("verdict v-{class}")>{words_}</span>
@@ -525,8 +619,32 @@ fn ClipCard(item: ClipListItem) -> impl IntoView {
                 {(!margin.is_empty()).then(|| view! { <span class="meta num">{margin}</span> })}
                 <span class="meta num">{p_go}</span>
                 {item.reviewed.then(|| view! { <span class="reviewed">"reviewed"</span> })}
+                {diff.map(|d| view! { <DiffLines d=d /> })}
             </div>
         </a>
+    }
+}
+
+/// A card's model-B lines: B's verdict, the class, and |ΔP(go)|, each worded as the models'.
+#[component]
+fn DiffLines(d: ClipDiff) -> impl IntoView {
+    let class = d.class.map(|c| c.as_str());
+    let b_verdict = match d.verdict_b {
+        Some(v) => format!("B: {}", verdict_words(Some(v), true).1),
+        None if d.p_go_b.is_none() => "B: not scored yet".to_owned(),
+        None => "B: no verdict".to_owned(),
+    };
+    let delta = d
+        .delta_p_go
+        .map(|x| format!("|ΔP(go)| {}", percent(x as f64)))
+        .unwrap_or_default();
+    view! {
+        <span class="meta diff-b" data-testid="diff-b">{b_verdict}</span>
+        {class.filter(|c| *c != "both_right").map(|c| view! {
+            <span class=format!("diff-class c-{c}") data-testid="diff-class" data-class=c>{changed_words(c)}</span>
+        })}
+        {d.changed_object.then(|| view! { <span class="meta" data-testid="diff-changed-object">"B names another risk object"</span> })}
+        {(!delta.is_empty()).then(|| view! { <span class="meta num" data-testid="diff-delta">{delta}</span> })}
     }
 }
 

@@ -11,6 +11,7 @@
 //! API ([`route`]) because every view is a bookmarkable URL and the app has five pages. The
 //! pure parts (URL parsing, captions, formatting) are plain functions tested natively.
 
+mod agreement; // issue 26 item 3: inter-reviewer κ in the overview
 mod api;
 mod app;
 mod caption;
@@ -19,10 +20,13 @@ mod clips;
 mod format;
 mod login;
 mod overview;
+mod overview_compare;
 mod perception;
 mod present;
+mod queue; // issue 26 item 3: the disagreement queue and adjudication
 mod route;
 mod session;
+mod settings; // issue 26 item 5: the key map, its overlay and settings page
 mod upload;
 
 fn main() {

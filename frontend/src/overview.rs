@@ -106,6 +106,10 @@ pub fn Overview() -> impl IntoView {
                 })?;
                 Some(view! { <crate::perception::Perception list=list dataset=dataset split=split /> })
             }}
+            // Inter-reviewer agreement, κ over the doubly-labelled clips (issue 26, I).
+            {move || selected.get().map(|(dataset, _)| view! { <crate::agreement::Agreement dataset=dataset /> })}
+            // Model A against model B on the same clips (issue 26, H).
+            {move || selected.get().map(|(dataset, split)| view! { <crate::overview_compare::OverviewCompare dataset=dataset split=split /> })}
         </section>
     }
 }

@@ -17,18 +17,16 @@
 use causeway_core::TrackId;
 use causeway_core::api::{ClipDetail, ClipKey, WindowScores};
 use causeway_core::decision::says_go;
+use causeway_core::narration::boxes_at;
 use leptos::prelude::*;
 use leptos::task::spawn_local;
 use wasm_bindgen::JsCast;
 
 use crate::api;
-use crate::caption::{
-    Truth, capitalised, factual_caption, model_vs_label, no_object_words, object_name,
-    removal_caption, truth_of,
-};
+use crate::caption::{Truth, capitalised, step_caption, steps, truth_headline, truth_of};
 use crate::clip::tracks::{out_of_frame_sentence, track_runs};
 use crate::clip::{ClipState, RiskChart, carried_query, verdict_frame, window_at};
-use crate::format::{GT_RED, PRED_GREEN, colour_in_clip, percent, wire, words};
+use crate::format::{GT_RED, PRED_GREEN, colour_in_clip, percent, track_colour, wire, words};
 use crate::route;
 
 #[component]
@@ -60,79 +58,6 @@ pub fn Presenter(id: ClipKey) -> impl IntoView {
     }
 }
 
-/// One step: no removal (`None`) or one object removed.
-fn steps(w: &WindowScores) -> Vec<Option<TrackId>> {
-    let mut scores = w.scores.clone();
-    scores.sort_by(|a, b| {
-        b.p_go_removed
-            .total_cmp(&a.p_go_removed)
-            .then(a.track.cmp(&b.track))
-    });
-    std::iter::once(None)
-        .chain(scores.into_iter().map(|s| Some(s.track)))
-        .collect()
-}
-
-fn name_of(d: &ClipDetail, w: &WindowScores, t: TrackId) -> String {
-    let cat = d.tracks.iter().find(|x| x.id == t).map(|x| x.category);
-    match cat {
-        Some(c) => {
-            let same = w
-                .scores
-                .iter()
-                .filter(|s| {
-                    s.track != t && d.tracks.iter().any(|x| x.id == s.track && x.category == c)
-                })
-                .count();
-            object_name(t, c, same)
-        }
-        None => format!("object {t}"),
-    }
-}
-
-/// The caption of a step: what the model thinks at this step, then the model's answer beside
-/// the label's.
-fn caption_for(
-    d: &ClipDetail,
-    w: &WindowScores,
-    threshold: f32,
-    step: Option<TrackId>,
-    truth: &Truth,
-) -> String {
-    let model = match step {
-        None => factual_caption(w.factual_p_go, threshold),
-        Some(t) => {
-            let p = w
-                .scores
-                .iter()
-                .find(|s| s.track == t)
-                .map(|s| s.p_go_removed)
-                .unwrap_or(f32::NAN);
-            removal_caption(&name_of(d, w, t), w.factual_p_go, p, threshold)
-        }
-    };
-    format!(
-        "{model} {}",
-        model_vs_label(d, w.abstaining_risk_object, truth)
-    )
-}
-
-/// The truth line above the picture: what the label says, and whose label it is.
-fn truth_headline(d: &ClipDetail, truth: &Truth) -> String {
-    let source = match &d.label {
-        Some(l) => format!("a reviewer's label, by {}", l.reviewer),
-        None => "the data set".into(),
-    };
-    match truth {
-        Truth::Unlabelled => "No label: nobody has said why the driver stopped. Everything below is the model's reading, not a fact.".into(),
-        Truth::Objects { .. } => format!(
-            "Ground truth ({source}): {} made the driver stop.",
-            capitalised(&crate::caption::label_says(d, truth))
-        ),
-        Truth::NoObject(c) => format!("Ground truth ({source}): {}.", no_object_words(*c)),
-    }
-}
-
 /// A box to draw: where, its colour, and its role.
 #[derive(Debug, Clone)]
 struct Drawn {
@@ -149,10 +74,10 @@ struct Drawn {
     tag: String,
 }
 
-/// The ground-truth boxes of `frame`: the label's risk objects among the shown tracks, or, on a
-/// tracked clip whose label is the data set's, the ground truth's own tracks. Also the
-/// sentences for risk objects not in the frame.
-fn truth_boxes(d: &ClipDetail, frame: u32) -> (Vec<Drawn>, Vec<TrackId>, Vec<String>) {
+/// The sentences for ground-truth risk objects that have no box in `frame` (the label's, in
+/// the shown tracks; or, on a tracked clip whose label is the data set's, the ground truth's
+/// own tracks).
+fn truth_notes(d: &ClipDetail, frame: u32) -> Vec<String> {
     let hash = if d.ground_truth.tracks.is_some() {
         "#"
     } else {
@@ -163,67 +88,49 @@ fn truth_boxes(d: &ClipDetail, frame: u32) -> (Vec<Drawn>, Vec<TrackId>, Vec<Str
         (None, Some(gt)) => (d.ground_truth.risk_objects.clone(), gt.as_slice(), "gt "),
         (None, None) => (d.ground_truth.risk_objects.clone(), d.tracks.as_slice(), ""),
     };
-    let same_space = !(d.label.is_none() && d.ground_truth.tracks.is_some());
-    let mut boxes = Vec::new();
     let mut notes = Vec::new();
     for id in &ids {
         let Some(t) = tracks.iter().find(|t| t.id == *id) else {
             continue;
         };
-        match t.boxes.iter().find(|b| b.frame == frame) {
-            Some(b) if !same_space => boxes.push(Drawn {
-                track: *id,
-                bbox: b.bbox,
-                colour: GT_RED.into(),
-                gt: true,
-                pred: false,
-                removed: false,
-                tag: format!("gt {id}"),
-            }),
-            Some(_) => {}
-            None => notes.push(out_of_frame_sentence(
+        if !t.boxes.iter().any(|b| b.frame == frame) {
+            notes.push(out_of_frame_sentence(
                 &capitalised(&format!(
                     "{} {prefix}{id}",
                     crate::format::category(t.category)
                 )),
                 &track_runs(t),
-            )),
+            ));
         }
     }
-    let shown_ids = if same_space { ids } else { Vec::new() };
-    (boxes, shown_ids, notes)
+    notes
 }
 
+/// The frame's boxes with their roles, by the rule the server's narrated export draws with
+/// too ([`causeway_core::narration::boxes_at`]), in the explorer's colours; and the notes for
+/// ground-truth objects out of the frame.
 fn drawn_boxes(
     d: &ClipDetail,
     frame: u32,
     predicted: Option<TrackId>,
     removed: Option<TrackId>,
 ) -> (Vec<Drawn>, Vec<String>) {
-    let (mut own_gt, gt_ids, notes) = truth_boxes(d, frame);
-    let hash = if d.ground_truth.tracks.is_some() {
-        "#"
-    } else {
-        ""
-    };
-    let mut boxes: Vec<Drawn> = d
-        .tracks
-        .iter()
-        .filter_map(|t| {
-            let b = t.boxes.iter().find(|b| b.frame == frame)?;
-            Some(Drawn {
-                track: t.id,
-                bbox: b.bbox,
-                colour: colour_in_clip(d.tracks.iter().map(|x| x.id), t.id),
-                gt: gt_ids.contains(&t.id),
-                pred: predicted == Some(t.id),
-                removed: removed == Some(t.id),
-                tag: format!("{hash}{}", t.id),
-            })
+    let boxes = boxes_at(d, frame, predicted, removed)
+        .into_iter()
+        .map(|b| Drawn {
+            colour: match b.colour_position {
+                Some(position) => track_colour(position),
+                None => GT_RED.into(),
+            },
+            track: b.track,
+            bbox: b.bbox,
+            gt: b.gt,
+            pred: b.pred,
+            removed: b.removed,
+            tag: b.tag,
         })
         .collect();
-    boxes.append(&mut own_gt);
-    (boxes, notes)
+    (boxes, truth_notes(d, frame))
 }
 
 #[component]
@@ -252,7 +159,7 @@ fn Stage(d: ClipDetail) -> impl IntoView {
     let caption = Memo::new(move |_| {
         let s = current();
         d.with_value(|d| {
-            w.with_value(|w| truth.with_value(|truth| caption_for(d, w, threshold, s, truth)))
+            w.with_value(|w| truth.with_value(|truth| step_caption(d, w, threshold, s, truth)))
         })
     });
     let key = window_event_listener(leptos::ev::keydown, move |ev| match ev.key().as_str() {
@@ -330,6 +237,20 @@ fn Stage(d: ClipDetail) -> impl IntoView {
             });
         }
     };
+    // The narrated export of exactly the results shown: this model (by sha256) and operator.
+    let (export_base, export_model) = d.with_value(|d| {
+        (
+            format!(
+                "/api/clips/{}/export.{{ext}}?model={}&operator={}",
+                d.id,
+                results.provenance.model.sha256,
+                results.provenance.operator.as_str()
+            ),
+            format!("causeway-{}-{}", d.clip, results.provenance.model.name),
+        )
+    });
+    let export_url = move |ext: &str| export_base.replace("{ext}", ext);
+    let export_file = move |ext: &str| format!("{export_model}.{ext}");
     let back = d.with_value(|d| route::clip_path(d.id, &d.dataset, &d.clip));
     view! {
         <div class="present-top">
@@ -341,6 +262,10 @@ fn Stage(d: ClipDetail) -> impl IntoView {
             <button data-testid="present-next" on:click=move |_| step.update(|s| *s = (*s + 1).min(count - 1))>"next ▶"</button>
             <button on:click=move |_| full_screen()>"full screen (F)"</button>
             <button data-testid="export-png" on:click=export>"export PNG"</button>
+            <span class="export-group" title="the whole clip narrated, for slides: its frames with the boxes, the bars and the captions, then each step of the judged frame">
+                <ExportButton url=export_url("gif") file=export_file("gif") format="gif" />
+                <ExportButton url=export_url("mp4") file=export_file("mp4") format="mp4" />
+            </span>
         </div>
         <p class="truth" class:none=unlabelled data-testid="present-truth" title=truth_detail>{headline}</p>
         <div class="present-body">
@@ -683,6 +608,91 @@ fn draw_chart(
     ctx.set_fill_style_str("#111");
     ctx.set_font(&format!("{}px sans-serif", font * 0.85));
     let _ = ctx.fill_text("object (track number)", left, bottom + font * 2.5);
+}
+
+/// Where a narrated export stands.
+#[derive(Debug, Clone, PartialEq)]
+enum ExportState {
+    Idle,
+    /// The server is rendering it.
+    Busy,
+    /// Saved; the object URL of the file, to save again.
+    Ready(String),
+    Failed(String),
+}
+
+/// "export GIF" / "export MP4": asks the server for the narrated file (issue 26:
+/// `GET /api/clips/{id}/export.{gif,mp4}`), says so while the server renders, saves it, and
+/// says why when it fails. The button carries the URL it fetches (`data-url`).
+#[component]
+fn ExportButton(url: String, file: String, format: &'static str) -> impl IntoView {
+    let state = RwSignal::new(ExportState::Idle);
+    let upper = format.to_ascii_uppercase();
+    let fetch_url = url.clone();
+    let file_name = file.clone();
+    let click = move |_| {
+        if state.get_untracked() == ExportState::Busy {
+            return;
+        }
+        state.set(ExportState::Busy);
+        let url = fetch_url.clone();
+        let file = file_name.clone();
+        spawn_local(async move {
+            let next = match api::get_bytes(&url).await {
+                Ok(bytes) => match save_bytes(&bytes, &file) {
+                    Some(href) => ExportState::Ready(href),
+                    None => ExportState::Failed("The browser could not save the file.".into()),
+                },
+                Err(e) => ExportState::Failed(format!("Export failed: {}", e.message)),
+            };
+            state.set(next);
+        });
+    };
+    let label = upper.clone();
+    view! {
+        <span class="export-narrated">
+            <button
+                data-testid=format!("export-{format}")
+                data-url=url
+                aria-busy=move || (state.get() == ExportState::Busy).to_string()
+                disabled=move || state.get() == ExportState::Busy
+                on:click=click
+            >
+                {move || if state.get() == ExportState::Busy {
+                    format!("rendering {label}…")
+                } else {
+                    format!("export {label}")
+                }}
+            </button>
+            {move || match state.get() {
+                ExportState::Ready(href) => view! {
+                    <a class="export-saved" data-testid=format!("export-{format}-link") href=href download=file.clone()>
+                        {format!("{upper} saved ↓")}
+                    </a>
+                }.into_any(),
+                ExportState::Failed(message) => view! {
+                    <span class="error export-error" role="alert" data-testid=format!("export-{format}-error")>{message}</span>
+                }.into_any(),
+                _ => ().into_any(),
+            }}
+        </span>
+    }
+}
+
+/// Saves `bytes` as `file` through an object URL and a download link; the URL, to save again.
+fn save_bytes(bytes: &[u8], file: &str) -> Option<String> {
+    let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(bytes));
+    let blob = web_sys::Blob::new_with_u8_array_sequence(&parts).ok()?;
+    let href = web_sys::Url::create_object_url_with_blob(&blob).ok()?;
+    let a = document()
+        .create_element("a")
+        .ok()?
+        .dyn_into::<web_sys::HtmlAnchorElement>()
+        .ok()?;
+    a.set_href(&href);
+    a.set_download(file);
+    a.click();
+    Some(href)
 }
 
 #[cfg(test)]

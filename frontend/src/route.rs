@@ -40,6 +40,10 @@ pub enum Page {
     Clip(ClipRoute),
     Present(ClipRoute),
     Login,
+    /// The user's settings: the key map (issue 26).
+    Settings,
+    /// The disagreement queue and adjudication (issue 26 item 3).
+    Queue,
     NotFound,
 }
 
@@ -49,6 +53,8 @@ pub fn parse_page(path: &str) -> Page {
         "" => Page::Overview,
         "/clips" => Page::Clips,
         "/login" => Page::Login,
+        "/settings" => Page::Settings,
+        "/queue" => Page::Queue,
         _ => {
             if let Some(r) = path.strip_prefix("/clips/").and_then(parse_clip_route) {
                 Page::Clip(r)
@@ -415,6 +421,7 @@ mod tests {
             Page::Present(ClipRoute::Key(ClipKey(3)))
         );
         assert_eq!(parse_page("/login"), Page::Login);
+        assert_eq!(parse_page("/settings/"), Page::Settings);
         assert_eq!(parse_page("/clips/../etc"), Page::NotFound);
     }
 

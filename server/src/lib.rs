@@ -14,6 +14,8 @@ pub mod engine;
 pub mod evaluation;
 pub mod export;
 pub mod ingest;
+// Issue 26 item 1 (engineer G): the narrated GIF/MP4 export of a clip.
+pub mod narrate;
 pub mod paths;
 pub mod service;
 pub mod track;

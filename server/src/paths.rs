@@ -13,6 +13,9 @@ pub const HOME_ENV: &str = "CAUSEWAY_HOME";
 pub const ORT_DYLIB_ENV: &str = "ORT_DYLIB_PATH";
 /// The reference model, relative to the repository root.
 pub const DEFAULT_MODEL: &str = "models/causeway-synth-v2.onnx";
+/// The file `causeway demo` leaves in a data set whose train and val frames it removed; its
+/// text says why and how to get them back (the service shows it in place of the pictures).
+pub const FRAMES_REMOVED: &str = "FRAMES-REMOVED.txt";
 /// The shipped detector (docs/detector-contract.md), relative to the repository root.
 pub const DEFAULT_DETECTOR: &str = "models/causeway-detector-v1.onnx";
 /// Where `pip install onnxruntime==1.31.1 --target $CAUSEWAY_HOME/onnxruntime` puts the library.

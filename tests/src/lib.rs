@@ -52,6 +52,8 @@ macro_rules! eventually {
 pub const REVIEWER: &str = "rita";
 pub const REVIEWER2: &str = "rob";
 pub const VIEWER: &str = "vera";
+/// An admin (issue 26: adjudication and the double-labelling share are theirs).
+pub const ADMIN: &str = "ada";
 
 pub fn password(user: &str) -> String {
     format!("{user}-password")
@@ -384,12 +386,13 @@ fn make_template() -> Result<Template> {
     Ok(Template { data, db })
 }
 
-/// The three test accounts ([`REVIEWER`], [`REVIEWER2`], [`VIEWER`]) in `db`.
+/// The test accounts ([`REVIEWER`], [`REVIEWER2`], [`VIEWER`], [`ADMIN`]) in `db`.
 fn add_accounts(bin: &Path, db: &Path) -> Result<()> {
     for (user, role) in [
         (REVIEWER, "reviewer"),
         (REVIEWER2, "reviewer"),
         (VIEWER, "viewer"),
+        (ADMIN, "admin"),
     ] {
         run(
             bin,

@@ -1,16 +1,21 @@
-//! The clip view's keyboard: one table of keys (listed by the `?` overlay, `app::SHORTCUTS`)
-//! and one handler, ignored while the user types in a field.
+//! The clip view's keyboard: one handler, driven by the user's key map
+//! ([`causeway_core::keymap`], loaded and edited in [`crate::settings`], listed by the `?`
+//! overlay), ignored while the user types in a field.
 //!
-//! Space is always play / pause (issue 25): a focused checkbox or button never takes it, so
-//! the shortcut works after any click and cannot toggle "ambiguous" by accident — the key
-//! down is taken (`preventDefault`), the control loses the focus, and the key up that would
-//! activate a button is swallowed too ([`swallow_space_up`]). Each object of the clip has one
-//! fixed key for the whole clip ([`super::tracks::object_key`]: 1–9, 0, then free letters),
-//! whatever the frame; it does what a click on its box does (label mode: set it as the risk
-//! object, Shift adds; else inspect it and show a frame where it is visible).
+//! Space (play / pause by default) works after any click (issue 25): a focused checkbox or
+//! button never takes it, so it cannot toggle "ambiguous" by accident — the key down is taken
+//! (`preventDefault`), the control loses the focus, and the key up that would activate a
+//! button is swallowed too ([`swallow_space_up`]). Each object of the clip has one key for
+//! the whole clip (the map's `object-N`, by its place in the track list: 1–9, 0, then free
+//! letters by default), whatever the frame; it does what a click on its box does (label
+//! mode: set it as the risk object, Shift adds; else inspect it and show a frame where it is
+//! visible). `N` / `Shift+N` (by default) jump to the next / previous flip frame of any object
+//! ([`causeway_core::flips`]).
 
 use causeway_core::TrackId;
 use causeway_core::api::LabelCause;
+use causeway_core::flips::next_flip_frame;
+use causeway_core::keymap::{Action, SHIFT_STEP, key_of_event};
 use leptos::prelude::*;
 use wasm_bindgen::JsCast;
 use web_sys::KeyboardEvent;
@@ -60,22 +65,9 @@ fn operates_a_toggle(key: &str) -> bool {
 /// so a button that still had the focus would be pressed as well. Call it from a `keyup`
 /// listener on the window.
 pub fn swallow_space_up(ev: &KeyboardEvent) {
-    if ev.key() == " " && !typing_in_a_field(ev) {
+    let bound = crate::settings::keymap().action_of("Space").is_some();
+    if ev.key() == " " && bound && !typing_in_a_field(ev) {
         ev.prevent_default();
-    }
-}
-
-/// The key an object key press names: the physical key (Shift gives `!`, `@`, … on many
-/// layouts), as a lower-case digit or letter.
-fn object_key_of(code: &str) -> Option<char> {
-    let c = code
-        .strip_prefix("Digit")
-        .or_else(|| code.strip_prefix("Numpad"))
-        .or_else(|| code.strip_prefix("Key"))?;
-    let mut chars = c.chars();
-    match (chars.next(), chars.next()) {
-        (Some(ch), None) if ch.is_ascii_alphanumeric() => Some(ch.to_ascii_lowercase()),
-        _ => None,
     }
 }
 
@@ -95,55 +87,73 @@ fn operates_a_range(key: &str) -> bool {
     )
 }
 
-/// Handles one key press in the clip view; returns whether it was a shortcut.
+/// Handles one key press in the clip view by the user's key map ([`crate::settings::keymap`]);
+/// returns whether it was a shortcut. Shift varies an action ([`Action::shift_does`]): a
+/// frame step moves [`SHIFT_STEP`] frames, the next-flip key goes to the previous flip, an
+/// object's key adds the object.
 pub fn handle(s: ClipState, ev: &KeyboardEvent, next_clip: impl Fn(i32)) -> bool {
     if typing_in_a_field(ev) || ev.ctrl_key() || ev.meta_key() || ev.alt_key() {
         return false;
     }
+    let Some(action) =
+        key_of_event(&ev.key(), &ev.code()).and_then(|k| crate::settings::keymap().action_of(&k))
+    else {
+        return false;
+    };
     let n = s.frame_count();
     let step = |d: i64| {
         s.playing.set(false);
         s.frame
             .update(|f| *f = (*f as i64 + d).clamp(0, n as i64 - 1) as u32);
     };
-    let jump = s.window_len() as i64;
-    match ev.key().as_str() {
-        " " => {
+    let shift = ev.shift_key();
+    let frames = if shift { i64::from(SHIFT_STEP) } else { 1 };
+    let review = s.can_review;
+    match action {
+        Action::PlayPause => {
             // The focused control (if any) gives the key back: it must not take the next one.
             super::label::give_focus_back();
             s.playing.update(|p| *p = !*p);
         }
-        "ArrowLeft" if ev.shift_key() => step(-jump),
-        "ArrowRight" if ev.shift_key() => step(jump),
-        "ArrowLeft" | "," | "d" | "D" => step(-1),
-        "ArrowRight" | "." | "f" | "F" => step(1),
-        "Home" => step(-(n as i64)),
-        "End" => step(n as i64),
-        "j" | "J" => next_clip(1),
-        "k" | "K" => next_clip(-1),
-        "u" | "U" if s.can_review => s.label.undo(),
-        "h" | "H" => s.label.toggle_history(),
-        "g" | "G" if s.tracked => s.show_gt.update(|on| *on = !*on),
-        "e" | "E" if s.can_review => s.label.toggle_mode(),
-        "a" | "A" if s.can_review => s.label.toggle_ambiguous(),
-        "l" | "L" if s.can_review => s.label.set_cause(LabelCause::TrafficLight),
-        "p" | "P" if s.can_review => s.label.set_cause(LabelCause::StopSign),
-        "o" | "O" if s.can_review => s.label.set_cause(LabelCause::Other),
-        "n" | "N" if s.can_review => s.label.set_cause(LabelCause::None),
-        "w" | "W" if s.can_review => {
+        Action::FrameBack => step(-frames),
+        Action::FrameForward => step(frames),
+        Action::FirstFrame => step(-(n as i64)),
+        Action::LastFrame => step(n as i64),
+        Action::NextClip => next_clip(1),
+        Action::PreviousClip => next_clip(-1),
+        Action::NextFlip => {
+            let frames = super::flip_lane::flip_frames_of(s);
+            if let Some(f) = next_flip_frame(&frames, s.frame.get_untracked(), !shift) {
+                s.playing.set(false);
+                s.frame.set(f);
+            }
+        }
+        // The shell opens the overlay (on every page).
+        Action::Help => return false,
+        Action::Undo if review => s.label.undo(),
+        Action::History => s.label.toggle_history(),
+        Action::GroundTruthBoxes if s.tracked => s.show_gt.update(|on| *on = !*on),
+        Action::LabelMode if review => s.label.toggle_mode(),
+        Action::Ambiguous if review => s.label.toggle_ambiguous(),
+        Action::CauseTrafficLight if review => s.label.set_cause(LabelCause::TrafficLight),
+        Action::CauseStopSign if review => s.label.set_cause(LabelCause::StopSign),
+        Action::CauseOther if review => s.label.set_cause(LabelCause::Other),
+        Action::CauseNone if review => s.label.set_cause(LabelCause::None),
+        Action::WhatIfRemoveHovered if review => {
             if let Some(t) = s.hover.get_untracked() {
                 s.toggle_removed(t);
             }
         }
-        "r" | "R" if s.can_review => s.removed.set(Vec::new()),
-        "[" if s.can_review => s.label.mark_start(s.frame.get_untracked()),
-        "]" if s.can_review => s.label.mark_end(s.frame.get_untracked()),
-        _ => {
-            let Some(track) = object_key_of(&ev.code()).and_then(|k| s.track_of_key(k)) else {
+        Action::WhatIfReset if review => s.removed.set(Vec::new()),
+        Action::MarkStart if review => s.label.mark_start(s.frame.get_untracked()),
+        Action::MarkEnd if review => s.label.mark_end(s.frame.get_untracked()),
+        Action::Object(place) => {
+            let Some(track) = s.track_at(usize::from(place) - 1) else {
                 return false;
             };
-            pick_object(s, track, ev.shift_key());
+            pick_object(s, track, shift);
         }
+        _ => return false,
     }
     true
 }
@@ -183,15 +193,6 @@ mod tests {
             "Space is play / pause, never a toggle"
         );
         assert!(!operates_a_toggle("g") && !operates_a_toggle("ArrowRight"));
-    }
-
-    #[test]
-    fn object_keys_are_read_from_the_physical_key() {
-        assert_eq!(object_key_of("Digit3"), Some('3'));
-        assert_eq!(object_key_of("Numpad0"), Some('0'));
-        assert_eq!(object_key_of("KeyB"), Some('b'));
-        assert_eq!(object_key_of("Space"), None);
-        assert_eq!(object_key_of("ShiftLeft"), None);
     }
 
     #[test]

@@ -14,6 +14,8 @@
 //! named with the frames where it is visible; and the track sidebar ([`tracks`]) lists every
 //! object with its one fixed key, colour and number for the whole clip.
 
+mod compare; // model A against model B (issue 26, H)
+mod flip_lane;
 pub mod keys;
 pub mod label;
 mod player;
@@ -94,9 +96,6 @@ impl ClipState {
     pub fn frame_count(&self) -> u32 {
         self.detail.with_value(|d| d.frames.len() as u32)
     }
-    pub fn window_len(&self) -> u32 {
-        self.detail.with_value(|d| d.window_len)
-    }
     pub fn threshold(&self) -> f32 {
         self.detail.with_value(|d| {
             d.results
@@ -110,18 +109,18 @@ impl ClipState {
         self.detail
             .with_value(|d| colour_in_clip(d.tracks.iter().map(|t| t.id), track))
     }
-    /// The object's one key for the whole clip ([`tracks::object_key`]), if it has one.
-    pub fn key_of(&self, track: TrackId) -> Option<char> {
-        self.detail.with_value(|d| {
-            d.tracks
-                .iter()
-                .position(|t| t.id == track)
-                .and_then(tracks::object_key)
-        })
+    /// The object's one key for the whole clip (the user's key map, `object-N` by its place in
+    /// the track list), if it has one. Tracked: a hint that reads it follows a remap.
+    pub fn key_of(&self, track: TrackId) -> Option<crate::settings::KeyName> {
+        let position = self
+            .detail
+            .with_value(|d| d.tracks.iter().position(|t| t.id == track))?;
+        crate::settings::keymap_tracked()
+            .object_key(position)
+            .map(|k| crate::settings::KeyName(k.to_owned()))
     }
-    /// The object a key selects ([`tracks::key_position`]).
-    pub fn track_of_key(&self, key: char) -> Option<TrackId> {
-        let position = tracks::key_position(key.to_ascii_lowercase())?;
+    /// The object at this place of the clip's track list (what an object key selects).
+    pub fn track_at(&self, position: usize) -> Option<TrackId> {
         self.detail
             .with_value(|d| d.tracks.get(position).map(|t| t.id))
     }
@@ -240,7 +239,10 @@ pub fn judged_frame_in(d: &ClipDetail, window: Option<FrameRange>) -> u32 {
 pub fn carried_query(pairs: &[(String, String)]) -> String {
     let kept: Vec<(String, String)> = pairs
         .iter()
-        .filter(|(k, _)| k == "model" || k == "operator" || k == crate::session::FILTER_KEY)
+        .filter(|(k, _)| {
+            // `model_b`: the model compared with (issue 26, H), kept by J / K too.
+            k == "model" || k == "operator" || k == "model_b" || k == crate::session::FILTER_KEY
+        })
         .cloned()
         .collect();
     route::encode_query(&kept)
@@ -431,9 +433,9 @@ fn ClipLoaded(d: ClipDetail) -> impl IntoView {
             </Show>
             <span class="spacer"></span>
             <ModelPicker s=s />
-            <button title="previous clip (K)" on:click=move |_| go_to(-1)>"‹ K"</button>
+            <button title=move || format!("previous clip ({})", crate::settings::key_hint(causeway_core::keymap::Action::PreviousClip)) on:click=move |_| go_to(-1)>{move || format!("‹ {}", crate::settings::key_hint(causeway_core::keymap::Action::PreviousClip))}</button>
             <span class="meta">{position}</span>
-            <button title="next clip (J)" on:click=move |_| go_to(1)>"J ›"</button>
+            <button title=move || format!("next clip ({})", crate::settings::key_hint(causeway_core::keymap::Action::NextClip)) on:click=move |_| go_to(1)>{move || format!("{} ›", crate::settings::key_hint(causeway_core::keymap::Action::NextClip))}</button>
             <a class="button" href=present>"Present"</a>
         </div>
         {detail.with_value(|d| d.results.is_none()).then(|| view! {
@@ -451,10 +453,11 @@ fn ClipLoaded(d: ClipDetail) -> impl IntoView {
             </div>
             <div class="cell-chart">
                 <risk_chart::RiskChart s=s />
+                <compare::ComparePanel s=s />
                 <whatif::WhatIfPanel s=s />
                 <tracks::TrackList s=s />
             </div>
-            <div class="cell-label"><label::LabelPanel s=s /></div>
+            <div class="cell-label"><crate::queue::BlindBanner id=detail.with_value(|d| d.id) /><label::LabelPanel s=s /></div>
         </div>
     }
 }

@@ -17,10 +17,13 @@ use causeway_core::{Category, TrackId};
 use leptos::prelude::*;
 use wasm_bindgen::JsCast;
 
+use causeway_core::keymap::Action;
+
 use super::ClipState;
 use super::label::{Edge, dragged};
 use super::tracking;
 use crate::format::{GT_RED, PRED_GREEN};
+use crate::settings::key_hint;
 
 /// Approximate advance of one character of the box tags (font size 10 in image units × k).
 const CHAR_W: f32 = 5.9;
@@ -65,8 +68,13 @@ pub fn FramePlayer(s: ClipState) -> impl IntoView {
             t.clear();
         }
     });
+    // Frames whose files are not on disk (the demo keeps only the test split's): say why in
+    // their place, keep the boxes, and never show a broken picture or a "loading" that never ends.
+    let frames_missing = s.detail.with_value(|d| d.frames_missing.clone());
+    let pictures_shown = frames_missing.is_none();
     let images = frames
         .iter()
+        .filter(|_| pictures_shown)
         .map(|f| {
             let index = f.index;
             view! {
@@ -146,11 +154,14 @@ pub fn FramePlayer(s: ClipState) -> impl IntoView {
             })}
             <div class="stage" style:aspect-ratio=format!("{w} / {h}")>
                 {images}
+                {frames_missing.map(|why| view! {
+                    <p class="frames-missing" data-testid="frames-missing">{why}</p>
+                })}
                 <svg class="boxes" viewBox=format!("0 0 {w} {h}") preserveAspectRatio="none">
                     <Boxes s=s />
                     <GroundTruthBoxes s=s />
                 </svg>
-                <Show when=move || { s.loaded.get() < n }>
+                <Show when=move || { pictures_shown && s.loaded.get() < n }>
                     <span class="buffering">{move || format!("loading frames {} / {n}", s.loaded.get())}</span>
                 </Show>
             </div>
@@ -376,7 +387,7 @@ fn GroundTruthBoxes(s: ClipState) -> impl IntoView {
 /// 8 px). The window band, its handles, the go/stop strip and the judged tick all use it, so
 /// they line up with the thumb. Each frame owns the cell from half a frame before it to half a
 /// frame after: a window of frames 4–6 covers three cells, a one-frame window one.
-fn scrub_left(f: f64, n: u32) -> String {
+pub(super) fn scrub_left(f: f64, n: u32) -> String {
     let last = n.saturating_sub(1).max(1) as f64;
     format!(
         "calc({THUMB_HALF}px + (100% - {}px) * {:.5})",
@@ -386,7 +397,7 @@ fn scrub_left(f: f64, n: u32) -> String {
 }
 
 /// The width of `frames` cells on the scrubber (see [`scrub_left`]).
-fn scrub_width(frames: f64, n: u32) -> String {
+pub(super) fn scrub_width(frames: f64, n: u32) -> String {
     let last = n.saturating_sub(1).max(1) as f64;
     format!(
         "calc((100% - {}px) * {:.5})",
@@ -605,14 +616,17 @@ fn Controls(s: ClipState, n: u32) -> impl IntoView {
             // the pointer it captured.
             {move || (s.can_review && has_window.get()).then(|| view! { {handle(Edge::Start)} {handle(Edge::End)} })}
         </div>
+        // Issue 26: where removing one object flips the model's go / stop, on the scrubber's
+        // geometry.
+        <super::flip_lane::FlipLane s=s n=n />
         <div class="controls">
-            <button title="first frame (Home)" on:click=move |_| step(-(n as i64))>"«"</button>
-            <button title="previous frame (←)" on:click=move |_| step(-1)>"◀"</button>
-            <button class="play" title="play / pause (Space)" data-testid="play" on:click=move |_| s.playing.update(|p| *p = !*p)>
+            <button title=move || format!("first frame ({})", key_hint(Action::FirstFrame)) on:click=move |_| step(-(n as i64))>"«"</button>
+            <button title=move || format!("previous frame ({})", key_hint(Action::FrameBack)) on:click=move |_| step(-1)>"◀"</button>
+            <button class="play" title=move || format!("play / pause ({})", key_hint(Action::PlayPause)) data-testid="play" on:click=move |_| s.playing.update(|p| *p = !*p)>
                 {move || if s.playing.get() { "❚❚ pause" } else { "▶ play" }}
             </button>
-            <button title="next frame (→)" on:click=move |_| step(1)>"▶"</button>
-            <button title="last frame (End)" on:click=move |_| step(n as i64)>"»"</button>
+            <button title=move || format!("next frame ({})", key_hint(Action::FrameForward)) on:click=move |_| step(1)>"▶"</button>
+            <button title=move || format!("last frame ({})", key_hint(Action::LastFrame)) on:click=move |_| step(n as i64)>"»"</button>
             <span class="frame-no num" data-testid="frame-no">{move || format!("frame {} / {n}", s.frame.get() + 1)}</span>
             <button class="judged-jump" data-testid="judged-frame-name" title="the frame whose window the verdict reads"
                 on:click=move |_| { s.playing.set(false); s.frame.set(judged()); super::label::give_focus_back(); }>

@@ -224,6 +224,7 @@ mod tests {
             results: None,
             available: Vec::new(),
             window_len: 3,
+            frames_missing: None,
         }
     }
 

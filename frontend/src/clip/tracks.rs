@@ -6,38 +6,16 @@
 //! Why it is shaped so: an object keeps *one* key, colour and number for the whole clip,
 //! whatever the frame (issue 25: keys that meant "the n-th object of this window" picked
 //! different objects on different frames). Keys follow the clip's track-list order, the order
-//! colours follow ([`crate::format::colour_in_clip`]): 1–9, 0, then the letters no other
-//! shortcut of the clip view binds ([`FREE_LETTERS`]); objects past those are reached from
-//! their row here. Frames in words are 1-based, as the screen counts them.
+//! colours follow ([`crate::format::colour_in_clip`]): the user's key map's `object-N`
+//! ([`causeway_core::keymap`]; by default 1–9, 0, then the letters no other shortcut binds);
+//! objects past those are reached from their row here. Frames in words are 1-based, as the
+//! screen counts them.
 
 use causeway_core::TrackId;
 use causeway_core::api::TrackInfo;
 use leptos::prelude::*;
 
 use super::ClipState;
-
-/// Letters that no other clip-view shortcut binds (`keys.rs` binds a d e f g h j k l n o p r
-/// u w; `?` opens the help): the keys of the 11th object onwards.
-pub const FREE_LETTERS: [char; 11] = ['b', 'c', 'i', 'm', 'q', 's', 't', 'v', 'x', 'y', 'z'];
-
-/// The key of the object at `position` in the clip's track list: `1`–`9`, `0`, then
-/// [`FREE_LETTERS`]; `None` past them (the sidebar row still reaches it).
-pub fn object_key(position: usize) -> Option<char> {
-    match position {
-        0..=8 => char::from_digit(position as u32 + 1, 10),
-        9 => Some('0'),
-        _ => FREE_LETTERS.get(position - 10).copied(),
-    }
-}
-
-/// The inverse of [`object_key`]: which position a key (lower case) selects.
-pub fn key_position(key: char) -> Option<usize> {
-    match key {
-        '1'..='9' => key.to_digit(10).map(|d| d as usize - 1),
-        '0' => Some(9),
-        _ => FREE_LETTERS.iter().position(|&c| c == key).map(|i| i + 10),
-    }
-}
 
 /// The runs of consecutive frames (0-based, inclusive) in `frames`, in order.
 pub fn visible_runs(frames: impl IntoIterator<Item = u32>) -> Vec<(u32, u32)> {
@@ -157,7 +135,8 @@ pub fn TrackList(s: ClipState) -> impl IntoView {
             let title = format!(
                 "{category} {number}: visible in {}; {}",
                 frames_phrase(&runs),
-                key.map(|k| format!("key {k}"))
+                key.as_ref()
+                    .map(|k| format!("key {k}"))
                     .unwrap_or_else(|| "no key (past the keys: use this row)".into())
             );
             view! {
@@ -199,22 +178,6 @@ pub fn TrackList(s: ClipState) -> impl IntoView {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn every_object_of_a_large_clip_keeps_one_distinct_key_and_none_is_a_shortcut() {
-        let keys: Vec<char> = (0..21).filter_map(object_key).collect();
-        assert_eq!(keys.len(), 21, "objects past the ninth have keys too");
-        let unique: std::collections::HashSet<char> = keys.iter().copied().collect();
-        assert_eq!(unique.len(), keys.len());
-        for bound in "adefghjklnopruw".chars() {
-            assert!(!keys.contains(&bound), "{bound} is another shortcut");
-        }
-        for (i, k) in keys.iter().enumerate() {
-            assert_eq!(key_position(*k), Some(i));
-        }
-        assert_eq!(object_key(21), None);
-        assert_eq!(key_position('a'), None);
-    }
 
     #[test]
     fn visible_frames_read_as_one_based_runs() {

@@ -30,10 +30,15 @@ use utoipa::OpenApi;
 use crate::service::Service;
 
 pub mod auth;
+/// The two-model diff (issue 26, H).
+pub mod compare;
+pub mod disagreements; // issue 26 item 3
 pub mod error;
 pub mod extract;
 pub mod files;
 pub mod listener;
+pub mod narrate; // issue 26 item 1 (engineer G): narrated GIF/MP4 export
+pub mod preferences; // issue 26 item 5: the caller's key map
 pub mod routes;
 pub mod uploads;
 
@@ -69,6 +74,8 @@ pub struct AppState {
         routes::frame,
         routes::intervene,
         routes::timeline,
+        narrate::export_gif, // issue 26 item 1 (engineer G)
+        narrate::export_mp4,
         routes::put_label,
         routes::label_history,
         routes::undo_label,
@@ -77,11 +84,24 @@ pub struct AppState {
         routes::list_users,
         routes::add_user,
         routes::remove_user,
+        compare::compare,
+        compare::compare_clips,
+        preferences::get_keys,
+        preferences::put_keys,
+        preferences::reset_keys,
         uploads::upload,
         uploads::list_jobs,
         uploads::job,
         uploads::cancel_job,
         uploads::retry_job,
+        // issue 26 item 3 (engineer I)
+        disagreements::queue,
+        disagreements::agreement,
+        disagreements::get_settings,
+        disagreements::put_settings,
+        disagreements::status,
+        disagreements::list_adjudications,
+        disagreements::adjudicate,
     )
 )]
 pub struct ApiDoc;
@@ -97,6 +117,8 @@ fn is_app_path(path: &str) -> bool {
         || path.starts_with("/clips/")
         || path.starts_with("/present/")
         || path == "/login"
+        || path == "/queue" // issue 26 item 3
+        || path == "/settings"
 }
 
 /// Serves the built frontend: a file of it, or `index.html` for an app path.
@@ -276,17 +298,42 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/clips/{id}/frames/{n}", get(routes::frame))
         .route("/clips/{id}/interventions", post(routes::intervene))
         .route("/clips/{id}/timeline", get(routes::timeline))
+        // issue 26 item 1 (engineer G): the narrated export
+        .route("/clips/{id}/export.gif", get(narrate::export_gif))
+        .route("/clips/{id}/export.mp4", get(narrate::export_mp4))
         .route("/clips/{id}/label", put(routes::put_label))
         .route("/clips/{id}/label/history", get(routes::label_history))
         .route("/clips/{id}/label/undo", post(routes::undo_label))
         .route("/metrics", get(routes::metrics))
         .route("/export", get(routes::export))
+        .route("/compare", get(compare::compare))
+        .route("/compare/clips", get(compare::compare_clips))
         .route("/users", get(routes::list_users).post(routes::add_user))
         .route("/users/{name}", axum::routing::delete(routes::remove_user))
+        // Issue 26 item 5 (engineer J): the caller's key map.
+        .route(
+            "/preferences/keys",
+            get(preferences::get_keys)
+                .put(preferences::put_keys)
+                .delete(preferences::reset_keys),
+        )
         .route("/jobs", get(uploads::list_jobs))
         .route("/jobs/{id}", get(uploads::job))
         .route("/jobs/{id}/cancel", post(uploads::cancel_job))
         .route("/jobs/{id}/retry", post(uploads::retry_job))
+        // issue 26 item 3 (engineer I): disagreement queue, adjudication, κ, double labelling
+        .route("/disagreements", get(disagreements::queue))
+        .route("/agreement", get(disagreements::agreement))
+        .route(
+            "/settings/double-labelling",
+            get(disagreements::get_settings).put(disagreements::put_settings),
+        )
+        .route("/clips/{id}/double-label", get(disagreements::status))
+        .route(
+            "/clips/{id}/adjudications",
+            get(disagreements::list_adjudications),
+        )
+        .route("/clips/{id}/adjudication", post(disagreements::adjudicate))
         .fallback(api_not_found);
     Router::new()
         .nest("/api", api)

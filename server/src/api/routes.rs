@@ -194,6 +194,12 @@ pub async fn clip(
         .service
         .clip_detail(key, q.model.as_deref(), q.operator()?, caller.payer())
         .await?;
+    // Issue 26: a blind second reviewer sees their own second label, never the first.
+    if let Ok(name) = caller.require(Role::Reviewer)
+        && let Some(blind) = state.service.blind_view(&detail, name).await?
+    {
+        return Ok(Json(blind));
+    }
     Ok(Json((*detail).clone()))
 }
 
@@ -339,6 +345,12 @@ pub async fn label_history(
 ) -> ApiResult<Json<Vec<LabelChange>>> {
     caller.require(Role::Viewer)?;
     let key = clip_key(&id)?;
+    // Issue 26: the first label's history is hidden from the clip's blind second reviewer.
+    if let Ok(name) = caller.require(Role::Reviewer)
+        && state.service.is_blind_second(key, name).await?
+    {
+        return Ok(Json(Vec::new()));
+    }
     Ok(Json(state.service.label_history(key).await?))
 }
 

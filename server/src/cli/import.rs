@@ -1,6 +1,8 @@
 //! `causeway import DIR [--db FILE] [--replace]`: validate a data set, then store it in one
 //! transaction. The rules (validation first, identity by content hash, `--replace`) are in
-//! [`crate::db::import`]; this module only parses arguments and reports.
+//! [`crate::db::import`]; this module only parses arguments and reports. A spinner says which
+//! of the two phases it is in (reading every frame's header can take a while on a large set);
+//! it draws only on a terminal and is cleared before the summary line.
 
 use std::path::PathBuf;
 
@@ -25,17 +27,29 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let db_path = args.db.clone().unwrap_or_else(crate::paths::default_db);
     let started = std::time::Instant::now();
+    let spinner = indicatif::ProgressBar::new_spinner();
+    spinner.enable_steady_tick(std::time::Duration::from_millis(120));
+    spinner.set_message(format!(
+        "import: validating {} (every clip, every frame's header)",
+        args.dir.display()
+    ));
     // Validate and read before the database is even opened: a rejected data set leaves the
     // database file exactly as it was (or absent).
-    let prepared = import::prepare(&args.dir)?;
+    let prepared = import::prepare(&args.dir).inspect_err(|_| spinner.finish_and_clear())?;
     let name = prepared.manifest.name.clone();
+    spinner.set_message(format!(
+        "import: writing {} clips into {}",
+        prepared.clips.len(),
+        db_path.display()
+    ));
     let outcome = db::block_on(async {
         let db = Db::open(&db_path).await?;
         let outcome = import::write(&db, &prepared, args.replace).await;
         db.close().await;
         outcome
-    })?
-    .with_context(|| {
+    });
+    spinner.finish_and_clear();
+    let outcome = outcome?.with_context(|| {
         format!(
             "cannot import {} into {}",
             args.dir.display(),

@@ -38,11 +38,13 @@ use sqlx::sqlite::{
     SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
 };
 
+pub mod adjudication; // issue 26 item 3: blind second labels, adjudications
 pub mod clips;
 pub mod datasets;
 pub mod import;
 pub mod jobs;
 pub mod motion;
+pub mod preferences; // issue 26 item 5: each user's remapped keys
 pub mod results;
 pub mod reviews;
 pub mod runs;

@@ -186,6 +186,29 @@ async fn transact<'a>(
     Ok(saved)
 }
 
+/// [`save_label`] inside a transaction the caller holds (issue 26: an adjudication writes the
+/// ground truth and its own audit row atomically; a nested BEGIN is not possible in SQLite).
+/// The caller commits; on [`Saved::Conflict`] nothing was written.
+pub async fn save_label_in_transaction(
+    conn: &mut SqliteConnection,
+    dataset: &str,
+    clip: &ClipId,
+    state: &LabelState,
+    base_version: u32,
+    reviewer: &str,
+) -> anyhow::Result<Saved> {
+    let (saved, _) = write_change(
+        conn,
+        dataset,
+        clip,
+        Change::Set(state),
+        base_version,
+        reviewer,
+    )
+    .await?;
+    Ok(saved)
+}
+
 enum Change<'s> {
     Set(&'s LabelState),
     Undo,

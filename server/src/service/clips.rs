@@ -830,7 +830,7 @@ impl Service {
 
     /// The detail's judgement: the list's verdict and margin at the list's default IoU (0.5),
     /// by the same rule ([`judge_clip`]).
-    fn detail_judgement(
+    pub(crate) fn detail_judgement(
         &self,
         clip: &Clip,
         label: Option<&ReviewLabel>,
@@ -880,6 +880,7 @@ impl Service {
             Err(Error::Unavailable(_)) if model.is_none() => None,
             Err(e) => return Err(e),
         };
+        let frames_missing = frames_missing(loaded).await;
         let mut results = None;
         let mut window_len = 3;
         if let Some(choice) = &choice {
@@ -887,7 +888,10 @@ impl Service {
             let mut passes =
                 super::scoring::stored_by_window(self.db(), key, &choice.model.sha256, operator)
                     .await?;
+            // Without its frames a clip cannot be scored: show what is stored (and say why
+            // the pictures are missing) instead of failing the whole view.
             if passes.is_empty()
+                && frames_missing.is_none()
                 && let Some(served) = &choice.served
             {
                 match self.score_clip(loaded, served, operator, payer).await {
@@ -970,6 +974,7 @@ impl Service {
             results,
             available,
             window_len,
+            frames_missing,
         })
     }
 }
@@ -1018,6 +1023,29 @@ impl Service {
             clip,
         })
     }
+}
+
+/// Why `loaded`'s pictures cannot be shown, when its first frame's file is not on disk: the
+/// demo's own words when it removed them ([`crate::paths::FRAMES_REMOVED`] in the data set),
+/// else the missing path. One `stat` per detail (the detail is cached).
+async fn frames_missing(loaded: &LoadedClip) -> Option<String> {
+    let first = loaded.clip.frames.first()?;
+    let path = causeway_core::io::clip_dir(&loaded.root, &loaded.clip.id).join(&first.image);
+    if tokio::fs::metadata(&path).await.is_ok() {
+        return None;
+    }
+    let marker = loaded.root.join(crate::paths::FRAMES_REMOVED);
+    Some(match tokio::fs::read_to_string(&marker).await {
+        Ok(text) => format!(
+            "The pictures of this {} clip are not on disk. {}",
+            loaded.split.as_str(),
+            text.split_whitespace().collect::<Vec<_>>().join(" ")
+        ),
+        Err(_) => format!(
+            "The pictures of this clip are not on disk: {} is missing.",
+            path.display()
+        ),
+    })
 }
 
 #[cfg(test)]

@@ -133,6 +133,13 @@ impl Service {
             ambiguous: update.ambiguous,
             comment: update.comment.clone(),
         };
+        // Issue 26: the clip's blind second reviewer saves the second label, not the truth.
+        if let Some(saved) = self
+            .save_if_second_label(&dataset.name, &clip.id, &state, update.version, reviewer)
+            .await?
+        {
+            return Ok(saved);
+        }
         let saved = db::reviews::save_label(
             self.db().pool(),
             &dataset.name,
@@ -154,6 +161,20 @@ impl Service {
     ) -> Result<LabelSaved> {
         let (dataset, index) = self.clip(key).await?;
         let clip = &dataset.clips[index].clip;
+        // Issue 26: a blind second label has no undo, and the truth is not the second reviewer's.
+        if self
+            .second_reviewer_of(&dataset.name, &clip.id, reviewer)
+            .await?
+            .is_some()
+        {
+            return Err(Error::bad(
+                "version",
+                format!(
+                    "your label of clip {} is its blind second label, which has no undo: change it and save instead",
+                    clip.id
+                ),
+            ));
+        }
         match db::reviews::undo(self.db().pool(), &dataset.name, &clip.id, version, reviewer)
             .await?
         {

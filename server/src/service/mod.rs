@@ -31,10 +31,16 @@ use crate::db::{self, ClipKey, DatasetId, Db, clips::LoadedClip};
 use crate::engine::{PreparedClip, WorkerHandle};
 
 pub mod clips;
+/// Two models on the same clips (issue 26, H).
+pub mod compare;
+pub mod disagreements; // issue 26 item 3: disagreement queue, adjudication, κ
 pub mod error;
 pub mod jobs;
 pub mod labels;
 pub mod metrics;
+/// The narrated GIF/MP4 export of a clip (issue 26, G).
+pub mod narrate;
+pub mod preferences; // issue 26 item 5: each user's key map
 pub mod scoring;
 pub mod whatif;
 
@@ -173,6 +179,10 @@ pub struct Service {
     pub(crate) list_cache: moka::sync::Cache<clips::IndexKey, Arc<clips::ClipIndex>>,
     pub(crate) detail_cache: moka::sync::Cache<clips::DetailKey, clips::CachedDetail>,
     pub(crate) metrics_cache: moka::sync::Cache<metrics::MetricsKey, metrics::CachedMetrics>,
+    /// Two-model diffs, one per model pair (issue 26, H; [`compare`]).
+    pub(crate) compare_cache: moka::sync::Cache<compare::CompareKey, compare::CachedDiffs>,
+    /// Narrated exports (issue 26, G; [`narrate`]).
+    pub(crate) export_cache: moka::sync::Cache<narrate::ExportKey, narrate::CachedExport>,
     /// The upload job queue, when the server runs one ([`Service::attach_jobs`]).
     jobs: std::sync::OnceLock<Arc<jobs::Jobs>>,
     /// What viewers may make the engine compute ([`whatif::ComputeBudget`]).
@@ -240,6 +250,8 @@ impl Service {
                 cache_limits::METRICS_IDLE,
                 |_, _| 1,
             ),
+            compare_cache: bounded(compare::COMPARE_PAIRS, compare::COMPARE_IDLE, |_, _| 1),
+            export_cache: narrate::export_cache(),
             jobs: std::sync::OnceLock::new(),
             viewer_budget: std::sync::OnceLock::new(),
         })
