@@ -74,12 +74,20 @@ async fn a_client_generated_from_the_openapi_document_calls_three_routes() {
         out.status.success(),
         "openapi-python-client refused GET /api/openapi.json:\n{said}"
     );
-    // The one thing it leaves out is the frame route's JPEG answer (it generates JSON
-    // decoders only); any other warning is a defect of the document.
+    // What it leaves out are the binary answers — the frame route's JPEG and the narrated
+    // export's GIF and MP4 (it generates JSON decoders only); any other warning is a defect of
+    // the document.
+    let binary_answers = [
+        ("/api/clips/{id}/frames/{n}", "image/jpeg"),
+        ("/api/clips/{id}/export.gif", "image/gif"),
+        ("/api/clips/{id}/export.mp4", "video/mp4"),
+    ];
     for warning in said.split("WARNING").skip(1) {
         assert!(
-            warning.contains("/api/clips/{id}/frames/{n}")
-                && warning.contains("Unsupported content_type image/jpeg"),
+            binary_answers
+                .iter()
+                .any(|(route, kind)| warning.contains(route)
+                    && warning.contains(&format!("Unsupported content_type {kind}"))),
             "openapi-python-client warned about the document:\n{said}"
         );
     }
