@@ -13,7 +13,7 @@ use crate::decision::says_go;
 use crate::{Category, Cause, TrackId};
 
 /// A probability as a percentage with at most one decimal: `0.125` → `12.5 %`, `0.91` → `91 %`
-/// (the explorer's `format::percent`, which a frontend test keeps equal to this one).
+/// (the explorer's `format::percent` is this one).
 pub fn percent(p: f64) -> String {
     let v = (p * 1000.0).round() / 10.0;
     if (v - v.round()).abs() < 1e-9 {
@@ -32,8 +32,13 @@ pub fn category_words(c: Category) -> &'static str {
     }
 }
 
-/// Track colours (the explorer's `format::TRACK_COLOURS`, kept equal by a frontend test): the
-/// Okabe–Ito palette first (colour-blind safe), then Kelly's colours of maximum contrast.
+/// Track colours, the explorer's and the narrated export's: the Okabe–Ito palette first
+/// (colour-blind safe), then Kelly's colours of maximum contrast that are not near them, the
+/// ground-truth red or the prediction green — 22 in all, more than the objects of any clip of
+/// the default benchmark's test split (the explorer's `format` tests check it), so that no two
+/// objects of a clip share a colour. The vermillion and bluish green of Okabe–Ito come late:
+/// they are nearest the ground-truth red and prediction green of the paper's Fig. 3, which are
+/// told apart by outline style and tag as well, never by colour alone.
 pub const TRACK_COLOURS: [&str; 22] = [
     "#E69F00", "#56B4E9", "#F0E442", "#0072B2", "#CC79A7", "#999999", "#009E73", "#D55E00",
     "#875692", "#A1CAF1", "#C2B280", "#882D17", "#8DB600", "#E68FAC", "#604E97", "#F99379",

@@ -188,26 +188,10 @@ mod tests {
         );
     }
 
-    /// The words and colours the server's narrated export uses are the explorer's own.
+    /// The category words the server's narrated export uses are the explorer's own (the
+    /// percentages and colours are one definition, re-exported by `format`).
     #[test]
-    fn the_shared_wording_formats_numbers_and_colours_as_the_explorer_does() {
-        for i in 0..=1000 {
-            let p = f64::from(i) / 1000.0;
-            assert_eq!(
-                causeway_core::narration::percent(p),
-                crate::format::percent(p),
-                "{p}"
-            );
-        }
-        assert_eq!(
-            causeway_core::narration::TRACK_COLOURS,
-            crate::format::TRACK_COLOURS
-        );
-        assert_eq!(causeway_core::narration::GT_RED, crate::format::GT_RED);
-        assert_eq!(
-            causeway_core::narration::PRED_GREEN,
-            crate::format::PRED_GREEN
-        );
+    fn the_shared_wording_names_categories_as_the_explorer_does() {
         for c in [Category::Vehicle, Category::Pedestrian, Category::Cyclist] {
             assert_eq!(
                 causeway_core::narration::category_words(c),

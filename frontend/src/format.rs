@@ -3,22 +3,10 @@
 use causeway_core::{Category, TrackId};
 use serde::Serialize;
 
-/// Track colours: the Okabe–Ito palette first (colour-blind safe), then Kelly's colours of
-/// maximum contrast that are not near them, the ground-truth red or the prediction green —
-/// 22 in all, more than the objects of any clip of the default benchmark's test split (see
-/// the test below), so that no two objects of a clip share a colour. The vermillion and bluish
-/// green of Okabe–Ito come late: they are nearest the ground-truth red and prediction green of
-/// the paper's Fig. 3, which are told apart by outline style and tag as well, never by colour
-/// alone.
-pub const TRACK_COLOURS: [&str; 22] = [
-    "#E69F00", "#56B4E9", "#F0E442", "#0072B2", "#CC79A7", "#999999", "#009E73", "#D55E00",
-    "#875692", "#A1CAF1", "#C2B280", "#882D17", "#8DB600", "#E68FAC", "#604E97", "#F99379",
-    "#654522", "#DCD300", "#2B3D26", "#B3446C", "#00A5A5", "#000000",
-];
-/// Ground-truth risk object (solid outline, "GT" tag).
-pub const GT_RED: &str = "#D62728";
-/// The model's risk object (dashed outline, "pred" tag).
-pub const PRED_GREEN: &str = "#1A9E3A";
+// The palette, the GT / pred colours and `percent` are the narrated export's too, so they live
+// in core (`causeway_core::narration`, where the palette's reasons are written) and a slide
+// and the screen cannot drift apart.
+pub use causeway_core::narration::{GT_RED, PRED_GREEN, TRACK_COLOURS, percent};
 
 /// A track's colour, from its position in the clip's track list (stable within a clip, one
 /// colour per object whatever the frame). Past the palette a colour is made (the golden angle
@@ -43,16 +31,6 @@ pub fn colour_in_clip(ids: impl IntoIterator<Item = TrackId>, track: TrackId) ->
         Some(position) => track_colour(position),
         // Not an object of the clip (never drawn): a neutral that no object has.
         None => "#777777".to_owned(),
-    }
-}
-
-/// A probability as a percentage with at most one decimal: `0.125` → `12.5 %`, `0.91` → `91 %`.
-pub fn percent(p: f64) -> String {
-    let v = (p * 1000.0).round() / 10.0;
-    if (v - v.round()).abs() < 1e-9 {
-        format!("{v:.0} %")
-    } else {
-        format!("{v:.1} %")
     }
 }
 
