@@ -6,6 +6,7 @@
 
 mod api_support;
 
+use api_support::import_fixtures::{causeway, stderr};
 use api_support::*;
 use reqwest::Method;
 use serde_json::{Value, json};
@@ -559,4 +560,174 @@ async fn the_model_list_is_ranked_by_the_models_margin_as_the_grid_reports_it() 
             .contains("no-such-model"),
         "{body}"
     );
+}
+
+/// The fixture scored by the reference and the box-only model, served with both (for the
+/// two-model diff), with the accounts above.
+async fn scored_accounts() -> (Store, Server) {
+    let store = Store::new();
+    for name in ["ada", "rey", "sam"] {
+        let role = if name == "ada" { "admin" } else { "reviewer" };
+        store.add_user(name, role, PASSWORD);
+    }
+    let boxes = reference_model().with_file_name("causeway-synth-v2-boxes.onnx");
+    for model in [reference_model(), boxes.clone()] {
+        let out = causeway(
+            store.dir.path(),
+            &[
+                "infer",
+                "--db",
+                store.db().to_str().expect("utf-8 path"),
+                "--model",
+                model.to_str().expect("utf-8 path"),
+            ],
+        );
+        assert!(out.status.success(), "infer failed: {}", stderr(&out));
+    }
+    let server = Server::start(&store, &["--model", boxes.to_str().expect("utf-8 path")]);
+    (store, server)
+}
+
+/// Everything `who` is shown about the clips that could carry a label: the clip list (rows
+/// and facets), the evaluation table, the labels export, the data sets' counts, the two-model
+/// diff (its per-clip rows and its list), and the clip's narrated GIF.
+async fn everything_shown(server: &Server, who: &Session, clip: i64) -> Value {
+    let list = server.get_json(who, "/api/clips?limit=100").await;
+    let metrics = server.get_json(who, "/api/metrics").await;
+    let export = server
+        .get_json(who, "/api/export?format=json&reviewed_only=true")
+        .await;
+    let datasets = server.get_json(who, "/api/datasets").await;
+    let models = server.get_json(who, "/api/models").await;
+    let b = models[1]["sha256"]
+        .as_str()
+        .expect("a second model")
+        .to_owned();
+    let compare = server
+        .get_json(who, &format!("/api/compare?model_b={b}"))
+        .await;
+    let compare_clips = server
+        .get_json(who, &format!("/api/compare/clips?model_b={b}&limit=100"))
+        .await;
+    let gif = server
+        .request(who, Method::GET, &format!("/api/clips/{clip}/export.gif"))
+        .send()
+        .await
+        .expect("gif");
+    assert_eq!(gif.status(), 200);
+    let gif = gif.bytes().await.expect("gif bytes");
+    use sha2::Digest as _;
+    json!({
+        "list": list["items"],
+        "facets": list["facets"],
+        "metrics": metrics,
+        "export": export,
+        "datasets": datasets,
+        "compare": compare["clips"],
+        "paired": compare["all"],
+        "compare_clips": compare_clips["list"],
+        "changed": compare_clips["changed"],
+        "gif_sha256": format!("{:x}", sha2::Sha256::digest(&gif)),
+    })
+}
+
+/// The parts of `shown` that differ from `before`, by name (for the assertion's message).
+fn differing(before: &Value, shown: &Value) -> Vec<String> {
+    before
+        .as_object()
+        .expect("object")
+        .iter()
+        .filter(|(k, v)| shown[k.as_str()] != **v)
+        .map(|(k, _)| k.clone())
+        .collect()
+}
+
+#[tokio::test]
+async fn no_view_of_the_clips_lets_the_blind_second_reviewer_learn_the_first_label() {
+    let (_store, server) = scored_accounts().await;
+    let admin = server.login("ada", PASSWORD).await;
+    let rey = server.login("rey", PASSWORD).await;
+    let sam = server.login("sam", PASSWORD).await;
+    let clip = server.clip_id(&admin, "clip-a").await;
+    set_share(&server, &admin, 1.0).await;
+
+    // What sam sees before anyone labelled: the data set's own ground truth (risk object 1).
+    let before = everything_shown(&server, &sam, clip).await;
+    assert_eq!(before["export"], json!([]), "{}", before["export"]);
+
+    // rey labels clip-a against the data set: track 2, not 1.
+    let (status, body) = label(&server, &rey, clip, &[2], 0).await;
+    assert_eq!(status, 200, "{body}");
+
+    // Every view rey has changed (the check that each view reads labels at all)…
+    let reys = everything_shown(&server, &rey, clip).await;
+    let changed_for_rey = differing(&before, &reys);
+    for part in [
+        "list",
+        "facets",
+        "metrics",
+        "export",
+        "compare_clips",
+        "gif_sha256",
+    ] {
+        assert!(
+            changed_for_rey.iter().any(|p| p == part),
+            "rey's label does not show in {part}: the test could not catch a leak there"
+        );
+    }
+    // …and no view of sam's did: every byte sam is shown is what it was before rey's label.
+    let sams = everything_shown(&server, &sam, clip).await;
+    assert_eq!(
+        differing(&before, &sams),
+        Vec::<String>::new(),
+        "rey's first label reached sam"
+    );
+    assert!(
+        !serde_json::to_string(&sams)
+            .expect("json")
+            .contains("\"rey\"")
+    );
+
+    // sam saves their own second label (track 3): sam's views show sam's label, never rey's.
+    let (status, body) = label(&server, &sam, clip, &[3], 0).await;
+    assert_eq!(status, 200, "{body}");
+    let sams = everything_shown(&server, &sam, clip).await;
+    let row = sams["list"]
+        .as_array()
+        .expect("items")
+        .iter()
+        .find(|r| r["id"] == clip)
+        .cloned()
+        .expect("listed");
+    assert_eq!(row["risk_objects"], json!([3]), "{row}");
+    assert_eq!(row["reviewed"], true);
+    assert_eq!(sams["export"][0]["label"]["reviewer"], "sam");
+    assert_eq!(sams["export"][0]["label"]["risk_objects"], json!([3]));
+    assert_eq!(sams["metrics"]["reviewed_clips"], 1);
+    assert!(
+        !serde_json::to_string(&sams)
+            .expect("json")
+            .contains("\"rey\"")
+    );
+    // The ground truth is still rey's for everyone else.
+    let ada_export = server
+        .get_json(&admin, "/api/export?format=json&reviewed_only=true")
+        .await;
+    assert_eq!(ada_export[0]["label"]["reviewer"], "rey");
+    assert_eq!(ada_export[0]["label"]["risk_objects"], json!([2]));
+
+    // Once the admin adjudicates, the clip is decided and sam sees the truth like everyone.
+    let (code, done) = send(
+        &server,
+        &admin,
+        Method::POST,
+        &format!("/api/clips/{clip}/adjudication"),
+        json!({"pick": "first"}),
+    )
+    .await;
+    assert_eq!(code, 200, "{done}");
+    let sam_export = server
+        .get_json(&sam, "/api/export?format=json&reviewed_only=true")
+        .await;
+    assert_eq!(sam_export[0]["label"]["risk_objects"], json!([2]));
 }

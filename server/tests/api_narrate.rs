@@ -217,6 +217,23 @@ async fn a_second_request_is_served_from_the_cache_until_the_label_changes() {
         .await
         .expect("list");
     let id = list.items[0].id;
+    // The other clip's file, asked for three times at once, is rendered once: one miss.
+    let other = format!("/api/clips/{}/export.gif", list.items[1].id);
+    let (x, y, z) = tokio::join!(
+        get(&server, &other),
+        get(&server, &other),
+        get(&server, &other)
+    );
+    let together = [x, y, z];
+    let mut misses = 0;
+    let mut bodies = Vec::new();
+    for r in together {
+        assert_eq!(r.status(), 200);
+        misses += usize::from(r.headers()["x-causeway-cache"] == "miss");
+        bodies.push(r.bytes().await.expect("body"));
+    }
+    assert_eq!(misses, 1, "identical requests at once render the file once");
+    assert!(bodies.iter().all(|b| *b == bodies[0]));
     let path = format!("/api/clips/{id}/export.gif");
     let first = get(&server, &path).await;
     assert_eq!(first.headers()["x-causeway-cache"], "miss");
@@ -287,4 +304,43 @@ async fn bad_requests_get_a_clear_json_error() {
         let message = body["error"]["message"].as_str().unwrap_or_default();
         assert!(message.contains(needle), "GET {path}: {body}");
     }
+}
+
+#[tokio::test]
+async fn without_ffmpeg_the_mp4_is_a_503_naming_it_and_the_gif_still_works() {
+    // The fixture's small clips; a PATH with nothing on it, so `ffmpeg` cannot be found (the
+    // server itself is started by its full path and finds ONNX Runtime by ORT_DYLIB_PATH).
+    let store = Store::new();
+    let empty = tempfile::tempdir().expect("tempdir");
+    let path = empty.path().to_str().expect("utf-8 path");
+    let server = Server::start_with_env(&store, &[], &[("PATH", path)]);
+    let session = server.local_session().await;
+    let clip = server.clip_id(&session, "clip-a").await;
+    let r = server
+        .request(
+            &session,
+            Method::GET,
+            &format!("/api/clips/{clip}/export.mp4"),
+        )
+        .send()
+        .await
+        .expect("mp4");
+    let body = assert_error(r, 503, "tool_missing").await;
+    let message = body["error"]["message"].as_str().unwrap_or_default();
+    assert!(
+        message.contains("ffmpeg") && message.contains("GIF"),
+        "the message names what is missing and what still works: {body}"
+    );
+    let gif = server
+        .request(
+            &session,
+            Method::GET,
+            &format!("/api/clips/{clip}/export.gif"),
+        )
+        .send()
+        .await
+        .expect("gif");
+    assert_eq!(gif.status(), 200);
+    let bytes = gif.bytes().await.expect("gif bytes");
+    assert!(bytes.starts_with(b"GIF89a"), "a GIF file");
 }

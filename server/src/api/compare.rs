@@ -44,6 +44,8 @@ pub async fn compare(
     ApiQuery(q): ApiQuery<ComparisonQuery>,
 ) -> ApiResult<Json<ModelComparison>> {
     caller.require(Role::Viewer)?;
+    // Issue 26: a blind second reviewer's verdicts are judged against their own labels.
+    let view = super::routes::label_view(&state, &caller).await?;
     Ok(Json(
         state
             .service
@@ -53,6 +55,7 @@ pub async fn compare(
                 q.operator.as_deref(),
                 q.dataset.as_deref(),
                 q.split.as_deref(),
+                &view,
             )
             .await?,
     ))
@@ -77,7 +80,11 @@ pub async fn compare_clips(
     ApiQuery(q): ApiQuery<CompareClipsQuery>,
 ) -> ApiResult<Json<ComparedClips>> {
     caller.require(Role::Viewer)?;
+    let view = super::routes::label_view(&state, &caller).await?;
     Ok(Json(
-        state.service.compare_clips(&q.list, &q.compare).await?,
+        state
+            .service
+            .compare_clips(&q.list, &q.compare, &view)
+            .await?,
     ))
 }

@@ -135,6 +135,9 @@ impl IntoResponse for ApiError {
                 m,
                 None,
             ),
+            ApiError::Service(S::ToolMissing(m)) => {
+                body(StatusCode::SERVICE_UNAVAILABLE, "tool_missing", m, None)
+            }
             ApiError::Service(S::Internal(cause)) => {
                 tracing::error!(error = %format!("{cause:#}"), "internal error");
                 body(

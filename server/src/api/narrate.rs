@@ -39,7 +39,14 @@ async fn export(
     let operator = parse_operator("operator", q.operator.as_deref())?;
     let export = state
         .service
-        .narrated_export(key, q.model.as_deref(), operator, format, caller.payer())
+        .narrated_export(
+            key,
+            q.model.as_deref(),
+            operator,
+            format,
+            caller.payer(),
+            caller.require(Role::Reviewer).ok(),
+        )
         .await?;
     let mut r = Response::new(Body::from(export.bytes.as_ref().clone()));
     let h = r.headers_mut();

@@ -52,10 +52,14 @@ pub async fn datasets(
 ) -> ApiResult<Json<Vec<DatasetInfo>>> {
     caller.require(Role::Viewer)?;
     let service = &state.service;
+    let view = label_view(&state, &caller).await?;
     let mut out = Vec::new();
     for row in db::datasets::list(service.db().pool()).await? {
         let clips = service.dataset_clips(row.id).await?;
-        let labels = db::reviews::all_labels(service.db().pool(), Some(&row.name)).await?;
+        let labels = view.apply(
+            db::reviews::all_labels(service.db().pool(), Some(&row.name)).await?,
+            Some(&row.name),
+        );
         let reviewed: std::collections::HashSet<_> =
             labels.iter().map(|(_, clip, _)| clip).collect();
         let labelled = clips
@@ -173,7 +177,20 @@ pub async fn list_clips(
     ApiQuery(query): ApiQuery<ClipQuery>,
 ) -> ApiResult<Json<ClipList>> {
     caller.require(Role::Viewer)?;
-    Ok(Json(state.service.list_clips(&query).await?))
+    let view = label_view(&state, &caller).await?;
+    Ok(Json(state.service.list_clips_as(&query, &view).await?))
+}
+
+/// The labels `caller` may see: a blind second reviewer's own label in place of the first
+/// (issue 26; [`crate::service::label_view`]). Only reviewers label, so only they can be blind.
+pub(crate) async fn label_view(
+    state: &AppState,
+    caller: &Caller,
+) -> ApiResult<crate::service::label_view::LabelView> {
+    Ok(state
+        .service
+        .label_view(caller.require(Role::Reviewer).ok())
+        .await?)
 }
 
 #[utoipa::path(get, path = "/api/clips/{id}", tag = "clips", params(("id" = i64, Path), ModelQuery),
@@ -399,9 +416,10 @@ pub async fn metrics(
         Some(s) => serde_json::from_value(serde_json::Value::String(s.to_owned()))
             .map_err(|_| ApiError::bad("split", format!("{s:?} is not one of train, val, test")))?,
     };
+    let view = label_view(&state, &caller).await?;
     let table = state
         .service
-        .metrics(q.dataset.as_deref().filter(|d| !d.is_empty()), split)
+        .metrics_as(q.dataset.as_deref().filter(|d| !d.is_empty()), split, &view)
         .await?;
     Ok(Json((*table).clone()))
 }
@@ -439,7 +457,8 @@ pub async fn export(
             ));
         }
     };
-    let (content_type, body) = state.service.export(format, reviewed_only).await?;
+    let view = label_view(&state, &caller).await?;
+    let (content_type, body) = state.service.export(format, reviewed_only, &view).await?;
     let extension = match format {
         ExportFormat::Csv => "csv",
         _ => "json",

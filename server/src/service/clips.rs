@@ -27,6 +27,7 @@ use causeway_core::{
     WindowRef, WindowResult, decision,
 };
 
+use super::label_view::LabelView;
 use super::{Error, ModelChoice, Result, Service};
 use crate::db::{self, ClipKey, clips::LoadedClip, results::StoredResult};
 
@@ -121,6 +122,8 @@ pub struct IndexKey {
     sha256: String,
     operator: Operator,
     iou_step: u8,
+    /// [`LabelView::digest`]: `None` for the stored ground truth, else one blind reviewer's view.
+    view: Option<String>,
 }
 
 /// Every clip of every data set with its verdict under one model × operator.
@@ -504,8 +507,14 @@ fn provenance(
 }
 
 impl Service {
-    /// `GET /api/clips`.
+    /// The clip list judged against the stored ground truth (what every caller sees who is no
+    /// clip's blind second reviewer).
     pub async fn list_clips(&self, q: &ClipQuery) -> Result<ClipList> {
+        self.list_clips_as(q, &LabelView::truth()).await
+    }
+
+    /// `GET /api/clips`: the list as one caller may see it (see [`super::label_view`]).
+    pub async fn list_clips_as(&self, q: &ClipQuery, view: &LabelView) -> Result<ClipList> {
         let split: Option<Split> = parse_with("split", &q.split, enum_parse, "train, val, test")?;
         let scenario = parse_with(
             "scenario",
@@ -580,7 +589,9 @@ impl Service {
             .map_or(operator.unwrap_or(Operator::ConvMask), |c| {
                 c.operator(operator)
             });
-        let index = self.index(choice.as_ref(), operator, iou_step).await?;
+        let index = self
+            .index(choice.as_ref(), operator, iou_step, view)
+            .await?;
         if let Some(name) = dataset
             && !index.rows.iter().any(|r| r.dataset == name)
         {
@@ -698,12 +709,14 @@ impl Service {
         choice: Option<&ModelChoice>,
         operator: Operator,
         iou_step: u8,
+        view: &LabelView,
     ) -> Result<Arc<ClipIndex>> {
         let fingerprint = self.fingerprint().await?;
         let key = IndexKey {
             sha256: choice.map(|c| c.model.sha256.clone()).unwrap_or_default(),
             operator,
             iou_step,
+            view: view.digest(),
         };
         if let Some(index) = self.list_cache.get(&key)
             && index.fingerprint == fingerprint
@@ -712,12 +725,11 @@ impl Service {
         }
         let iou_at = iou_of_step(iou_step);
         let mut rows = Vec::new();
-        let labels: HashMap<(String, ClipId), ReviewLabel> =
-            db::reviews::all_labels(self.db().pool(), None)
-                .await?
-                .into_iter()
-                .map(|(d, c, l)| ((d, c), l))
-                .collect();
+        let labels: HashMap<(String, ClipId), ReviewLabel> = view
+            .apply(db::reviews::all_labels(self.db().pool(), None).await?, None)
+            .into_iter()
+            .map(|(d, c, l)| ((d, c), l))
+            .collect();
         for dataset in self.all_datasets().await? {
             let results = match choice {
                 Some(c) if c.attention => {

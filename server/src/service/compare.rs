@@ -23,6 +23,7 @@ use causeway_core::paired::{self, CHANGED_OBJECT, PairedClass, PairedCounts};
 use causeway_core::{Operator, Scenario, Split};
 
 use super::clips::{ClipQuery, parse_operator};
+use super::label_view::LabelView;
 use super::{Error, Result, Service};
 use crate::db;
 
@@ -31,7 +32,8 @@ pub const COMPARE_PAIRS: u64 = 32;
 pub const COMPARE_IDLE: std::time::Duration = std::time::Duration::from_secs(10 * 60);
 
 /// A model pair as resolved: (A's sha256, A's operator, B's sha256, B's operator).
-pub type CompareKey = (String, Operator, String, Operator);
+/// (A, A's operator, B, B's operator, [`LabelView::digest`] of the caller's labels).
+pub type CompareKey = (String, Operator, String, Operator, Option<String>);
 /// Every clip's diff, keyed by clip, with the fingerprint it was built at.
 pub type CachedDiffs = (
     db::results::Fingerprint,
@@ -178,6 +180,7 @@ impl Service {
         base: &ClipQuery,
         model: &ModelRef,
         operator: Operator,
+        view: &LabelView,
     ) -> Result<(Vec<ClipListItem>, ClipList)> {
         let mut rows = Vec::new();
         let mut first: Option<ClipList> = None;
@@ -189,7 +192,7 @@ impl Service {
                 offset: Some(rows.len().to_string()),
                 ..base.clone()
             };
-            let mut page = self.list_clips(&q).await?;
+            let mut page = self.list_clips_as(&q, view).await?;
             let got = page.items.len();
             rows.append(&mut page.items);
             let total = page.total;
@@ -206,12 +209,14 @@ impl Service {
     async fn diffs(
         &self,
         pair: &Pair,
+        view: &LabelView,
     ) -> Result<(Arc<HashMap<ClipKey, ClipDiff>>, Arc<Vec<ClipKey>>)> {
         let key: CompareKey = (
             pair.a.sha256.clone(),
             pair.operator_a,
             pair.b.sha256.clone(),
             pair.operator_b,
+            view.digest(),
         );
         let before = self.fingerprint().await?;
         if let Some((fingerprint, diffs, order)) = self.compare_cache.get(&key)
@@ -220,8 +225,12 @@ impl Service {
             return Ok((diffs, order));
         }
         let everything = ClipQuery::default();
-        let (rows_a, _) = self.all_rows(&everything, &pair.a, pair.operator_a).await?;
-        let (rows_b, _) = self.all_rows(&everything, &pair.b, pair.operator_b).await?;
+        let (rows_a, _) = self
+            .all_rows(&everything, &pair.a, pair.operator_a, view)
+            .await?;
+        let (rows_b, _) = self
+            .all_rows(&everything, &pair.b, pair.operator_b, view)
+            .await?;
         let by_key_b: HashMap<ClipKey, &ClipListItem> = rows_b.iter().map(|r| (r.id, r)).collect();
         let order: Vec<ClipKey> = rows_a.iter().map(|r| r.id).collect();
         let diffs: HashMap<ClipKey, ClipDiff> = rows_a
@@ -245,6 +254,7 @@ impl Service {
         operator: Option<&str>,
         dataset: Option<&str>,
         split: Option<&str>,
+        view: &LabelView,
     ) -> Result<ModelComparison> {
         let operator = parse_operator("operator", operator)?;
         let split = match split.filter(|s| !s.is_empty()) {
@@ -265,7 +275,7 @@ impl Service {
             ));
         }
         let pair = self.model_pair(model, model_b, operator).await?;
-        let (diffs, order) = self.diffs(&pair).await?;
+        let (diffs, order) = self.diffs(&pair, view).await?;
         let clips: Vec<ClipDiff> = order
             .iter()
             .filter_map(|k| diffs.get(k))
@@ -293,6 +303,7 @@ impl Service {
         &self,
         list_query: &ClipQuery,
         compare: &CompareQuery,
+        view: &LabelView,
     ) -> Result<ComparedClips> {
         let changed = parse_changed(compare.changed.as_deref())?;
         let operator = parse_operator("operator", list_query.operator.as_deref())?;
@@ -320,8 +331,8 @@ impl Service {
             },
             ..list_query.clone()
         };
-        let (diffs, _) = self.diffs(&pair).await?;
-        let (rows, mut list) = self.all_rows(&base, &pair.a, pair.operator_a).await?;
+        let (diffs, _) = self.diffs(&pair, view).await?;
+        let (rows, mut list) = self.all_rows(&base, &pair.a, pair.operator_a, view).await?;
         let diff_for = |row: &ClipListItem| {
             diffs
                 .get(&row.id)

@@ -25,6 +25,10 @@ pub enum Error {
     /// The request needs a model this server does not run.
     #[error("{0}")]
     Unavailable(String),
+    /// The request needs a program this machine lacks (ffmpeg for the MP4 export): the
+    /// message names it and how to install it.
+    #[error("{0}")]
+    ToolMissing(String),
     #[error(transparent)]
     Internal(#[from] anyhow::Error),
 }

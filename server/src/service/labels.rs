@@ -203,13 +203,18 @@ impl Service {
 
     /// Every clip with its data set ground truth and label (only labelled ones with
     /// `reviewed_only`).
-    pub async fn export_rows(&self, reviewed_only: bool) -> Result<Vec<ExportRow>> {
-        let labels: std::collections::HashMap<_, _> =
-            db::reviews::all_labels(self.db().pool(), None)
-                .await?
-                .into_iter()
-                .map(|(d, c, l)| ((d, c), l))
-                .collect();
+    /// The rows a caller may see: a blind second reviewer's own label in place of the first
+    /// ([`super::label_view`]).
+    pub async fn export_rows(
+        &self,
+        reviewed_only: bool,
+        view: &super::label_view::LabelView,
+    ) -> Result<Vec<ExportRow>> {
+        let labels: std::collections::HashMap<_, _> = view
+            .apply(db::reviews::all_labels(self.db().pool(), None).await?, None)
+            .into_iter()
+            .map(|(d, c, l)| ((d, c), l))
+            .collect();
         let mut rows = Vec::new();
         for dataset in self.all_datasets().await? {
             for loaded in &dataset.clips {
@@ -236,8 +241,9 @@ impl Service {
         &self,
         format: ExportFormat,
         reviewed_only: bool,
+        view: &super::label_view::LabelView,
     ) -> Result<(&'static str, String)> {
-        let rows = self.export_rows(reviewed_only).await?;
+        let rows = self.export_rows(reviewed_only, view).await?;
         let body = match format {
             ExportFormat::Json => {
                 serde_json::to_string_pretty(&rows).map_err(anyhow::Error::from)?

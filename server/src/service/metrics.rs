@@ -11,6 +11,7 @@ use std::sync::Arc;
 use causeway_core::Split;
 use causeway_core::api::MetricsResponse;
 
+use super::label_view::LabelView;
 use super::{Error, Result, Service};
 use crate::db;
 use crate::evaluation::{self, Options};
@@ -19,17 +20,31 @@ use crate::evaluation::{self, Options};
 pub struct MetricsKey {
     dataset: db::DatasetId,
     split: Split,
+    /// [`LabelView::digest`]: `None` for the stored ground truth, else one blind reviewer's view.
+    view: Option<String>,
 }
 
 /// A table with the store fingerprint it was computed at.
 pub type CachedMetrics = (db::results::Fingerprint, Arc<MetricsResponse>);
 
 impl Service {
-    /// `GET /api/metrics`.
+    /// The table scored against the stored ground truth.
     pub async fn metrics(
         &self,
         dataset: Option<&str>,
         split: Split,
+    ) -> Result<Arc<MetricsResponse>> {
+        self.metrics_as(dataset, split, &LabelView::truth()).await
+    }
+
+    /// `GET /api/metrics`: the table as one caller may see it. A blind second reviewer's table
+    /// is scored against their own labels where the first is hidden from them, so it cannot be
+    /// differenced against another table to recover the first ([`super::label_view`]).
+    pub async fn metrics_as(
+        &self,
+        dataset: Option<&str>,
+        split: Split,
+        view: &LabelView,
     ) -> Result<Arc<MetricsResponse>> {
         let fingerprint = self.fingerprint().await?;
         let resolved = db::datasets::resolve(self.db().pool(), dataset)
@@ -38,6 +53,7 @@ impl Service {
         let key = MetricsKey {
             dataset: resolved.id,
             split,
+            view: view.digest(),
         };
         if let Some((at, cached)) = self.metrics_cache.get(&key)
             && at == fingerprint
@@ -45,7 +61,10 @@ impl Service {
             return Ok(cached);
         }
         let clips = self.dataset_clips(resolved.id).await?;
-        let labels = db::reviews::all_labels(self.db().pool(), Some(&resolved.name)).await?;
+        let labels = view.apply(
+            db::reviews::all_labels(self.db().pool(), Some(&resolved.name)).await?,
+            Some(&resolved.name),
+        );
         let in_split: HashMap<_, _> = clips
             .clips
             .iter()

@@ -36,6 +36,7 @@ pub mod compare;
 pub mod disagreements; // issue 26 item 3: disagreement queue, adjudication, κ
 pub mod error;
 pub mod jobs;
+pub mod label_view; // issue 26 item 3: what a blind second reviewer may see
 pub mod labels;
 pub mod metrics;
 /// The narrated GIF/MP4 export of a clip (issue 26, G).
@@ -183,6 +184,8 @@ pub struct Service {
     pub(crate) compare_cache: moka::sync::Cache<compare::CompareKey, compare::CachedDiffs>,
     /// Narrated exports (issue 26, G; [`narrate`]).
     pub(crate) export_cache: moka::sync::Cache<narrate::ExportKey, narrate::CachedExport>,
+    /// One render at a time per export file ([`narrate::RenderGates`]).
+    pub(crate) render_gates: narrate::RenderGates,
     /// The upload job queue, when the server runs one ([`Service::attach_jobs`]).
     jobs: std::sync::OnceLock<Arc<jobs::Jobs>>,
     /// What viewers may make the engine compute ([`whatif::ComputeBudget`]).
@@ -252,6 +255,7 @@ impl Service {
             ),
             compare_cache: bounded(compare::COMPARE_PAIRS, compare::COMPARE_IDLE, |_, _| 1),
             export_cache: narrate::export_cache(),
+            render_gates: narrate::render_gates(),
             jobs: std::sync::OnceLock::new(),
             viewer_budget: std::sync::OnceLock::new(),
         })

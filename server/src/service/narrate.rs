@@ -42,6 +42,19 @@ pub fn export_cache() -> moka::sync::Cache<ExportKey, CachedExport> {
     })
 }
 
+/// One gate per file being rendered, so that identical requests that arrive together render
+/// it once: the first holds the gate while it renders, the others wait on it and then find the
+/// file in [`export_cache`]. (A field of [`Service`]; entries are dropped when idle.)
+pub type RenderGates = moka::sync::Cache<ExportKey, Arc<tokio::sync::Mutex<()>>>;
+
+/// The render gates (a field of [`Service`]).
+pub fn render_gates() -> RenderGates {
+    moka::sync::Cache::builder()
+        .max_capacity(4096)
+        .time_to_idle(EXPORT_IDLE)
+        .build()
+}
+
 /// An encoded narration.
 #[derive(Debug, Clone)]
 pub struct Export {
@@ -88,7 +101,7 @@ impl From<NarrateError> for Error {
             NarrateError::NoResults { .. }
             | NarrateError::NoWindows(_)
             | NarrateError::NoFrames(_) => Error::NotFound(e.to_string()),
-            NarrateError::FfmpegMissing => Error::Unavailable(e.to_string()),
+            NarrateError::FfmpegMissing => Error::ToolMissing(e.to_string()),
             other => Error::Internal(anyhow::Error::new(other)),
         }
     }
@@ -104,8 +117,16 @@ impl Service {
         operator: Option<Operator>,
         format: Format,
         payer: Payer<'_>,
+        reviewer: Option<&str>,
     ) -> Result<Export> {
-        let detail = self.clip_detail(key, model, operator, payer).await?;
+        let mut detail = self.clip_detail(key, model, operator, payer).await?;
+        // Issue 26: a blind second reviewer's file shows their own label, never the first
+        // (the cache's digest of the detail then tells the two files apart).
+        if let Some(name) = reviewer
+            && let Some(blind) = self.blind_view(&detail, name).await?
+        {
+            detail = Arc::new(blind);
+        }
         let Some(results) = detail.results.as_ref() else {
             return Err(Error::NotFound(format!(
                 "clip {key} has no results for {}: nothing to narrate (run `causeway infer`, or serve the model)",
@@ -120,6 +141,11 @@ impl Service {
         let cache_key: ExportKey = (key, model_ref.sha256.clone(), operator, format);
         let digest = digest(&detail)?;
         let name = file_name(detail.clip.as_str(), &model_ref.name, format);
+        // `get_with` makes one gate per key even under a race (moka initialises once).
+        let gate = self
+            .render_gates
+            .get_with(cache_key.clone(), || Arc::new(tokio::sync::Mutex::new(())));
+        let _rendering = gate.lock().await;
         if let Some((cached_digest, bytes)) = self.export_cache.get(&cache_key)
             && cached_digest == digest
         {
