@@ -15,7 +15,7 @@ use causeway_core::agreement::{
     DoubleLabelStatus, DoubleLabelUpdate, ModelDisagreement, ModelDisagreementKind,
     ReviewerDisagreement,
 };
-use causeway_core::api::{ClipKey, LabelCause, LabelState, LabelUpdate, Role};
+use causeway_core::api::{ClipKey, LabelCause, LabelState, LabelUpdate, ModelInfo, Role};
 use causeway_core::{Cause, TrackId};
 use leptos::prelude::*;
 use leptos::task::spawn_local;
@@ -80,22 +80,38 @@ pub fn QueuePage() -> impl IntoView {
     let loc = route::location();
     let queue = RwSignal::new(None::<Result<DisagreementQueue, api::ApiError>>);
     let notice = RwSignal::new(None::<Result<String, String>>);
+    let models = RwSignal::new(Vec::<ModelInfo>::new());
+    spawn_local(async move {
+        if let Ok(list) = api::get::<Vec<ModelInfo>>("/api/models").await {
+            models.set(list);
+        }
+    });
     let reload = move || {
-        let dataset = route::get(&loc.pairs_untracked(), "dataset").map(str::to_owned);
+        let pairs = loc.pairs_untracked();
+        let query: Vec<(String, String)> = ["dataset", "model"]
+            .into_iter()
+            .filter_map(|k| route::get(&pairs, k).map(|v| (k.to_owned(), v.to_owned())))
+            .collect();
         spawn_local(async move {
-            let url = match dataset {
-                Some(d) => format!("/api/disagreements?dataset={}", api::q(&d)),
-                None => "/api/disagreements".to_owned(),
+            let url = if query.is_empty() {
+                "/api/disagreements".to_owned()
+            } else {
+                format!("/api/disagreements?{}", route::encode_query(&query))
             };
             queue.set(Some(api::get(&url).await));
         });
     };
-    reload();
+    // Loads the queue, and again whenever the model (or data set) in the address changes.
+    Effect::new(move |_| {
+        loc.query.track();
+        reload();
+    });
     let is_admin = move || s.role() == Some(Role::Admin);
     view! {
         <section class="queue" data-testid="queue-page">
             <h1>"Disagreements"</h1>
             <p class="meta">"Clips where the model and a reviewer's label disagree, and clips where two reviewers' labels disagree. Each row opens its clip."</p>
+            <QueueModelPicker models=models />
             {move || notice.get().map(|n| match n {
                 Ok(m) => view! { <p class="ok" data-testid="queue-notice">{m}</p> }.into_any(),
                 Err(m) => view! { <p class="error" data-testid="queue-notice">{m}</p> }.into_any(),
@@ -114,6 +130,40 @@ pub fn QueuePage() -> impl IntoView {
                 }.into_any(),
             }}
         </section>
+    }
+}
+
+/// Which model's answers the first list holds (`?model=`, as on the clip grid).
+#[component]
+fn QueueModelPicker(models: RwSignal<Vec<ModelInfo>>) -> impl IntoView {
+    let loc = route::location();
+    view! {
+        <label class="select-filter queue-model">
+            <span>"Model"</span>
+            <select
+                data-testid="queue-model"
+                on:change=move |ev| {
+                    let pairs = route::with(&loc.pairs_untracked(), "model", &event_target_value(&ev));
+                    route::replace_query(&pairs);
+                }
+            >
+                <option value="" selected=move || route::get(&loc.pairs(), "model").is_none()>"first served model"</option>
+                {move || {
+                    let current = route::get(&loc.pairs(), "model").map(str::to_owned);
+                    models
+                        .get()
+                        .into_iter()
+                        .filter(|m| !m.stale)
+                        .map(|m| {
+                            let value: String = m.sha256.chars().take(12).collect();
+                            let sel = current.as_deref().is_some_and(|c| c == value || c == m.name);
+                            let label = format!("{} · {}", m.name, m.supervision.short());
+                            view! { <option value=value selected=sel>{label}</option> }
+                        })
+                        .collect_view()
+                }}
+            </select>
+        </label>
     }
 }
 
