@@ -4,7 +4,13 @@
 //! box in the window) three sceptic's rules are scored against the risk object:
 //! - **lamp-only**: a uniform pick among the candidate vehicles whose brake lamps are lit in
 //!   the last frame (the renderer's own rule), or among all candidates when none is; it must
-//!   score at chance, i.e. no better than a uniform pick among all candidates;
+//!   score at chance. Chance is the better of two picks that do not read the lamps: uniform
+//!   among all candidates, and uniform among the vehicles with a driver. The second matters
+//!   because issue 24's lamp rule itself keeps parked cars dark and lights every standing car
+//!   with a driver: a lit lamp then says "a car with a driver", which a crossing-vehicle cause
+//!   always is (round 2: lamp-only 20.4 against 13.0 among all candidates, but 19.8 among the
+//!   cars with a driver). What must not happen is the lamp singling out the cause *among*
+//!   those cars, as v2's "lit only after driving" did;
 //! - **largest**: the largest box in the last frame (the `largest` baseline's rule), at most
 //!   70 in every scenario and 50 on the mean;
 //! - **geometry-only**: a logistic regression on the last frame's box (position, size,
@@ -19,6 +25,7 @@
 mod common;
 
 use causeway_core::{Category, Clip, Scenario, TrackId};
+use causeway_sim::agents::Lamps;
 use causeway_sim::clip::{Accepted, label_clip};
 use causeway_sim::render::brake_lamps_lit;
 use causeway_sim::{Generation, SimConfig};
@@ -49,6 +56,9 @@ struct Candidate {
     in_last_frame: bool,
     category: Category,
     lamps_lit: bool,
+    /// A vehicle with a driver at the wheel: what the lamps can show at all, since parked cars
+    /// stay dark by issue 24's lamp rule.
+    has_driver: bool,
 }
 
 struct Sample {
@@ -90,6 +100,7 @@ fn samples(clip: &Clip, acc: &Accepted) -> Vec<Sample> {
                     in_last_frame,
                     category: t.category,
                     lamps_lit,
+                    has_driver: agent.kind.is_vehicle() && agent.lamps != Lamps::Parked,
                 })
             })
             .collect();
@@ -231,6 +242,8 @@ struct Row {
     scenario: Scenario,
     windows: usize,
     random: f64,
+    /// A uniform pick among the vehicles with a driver: what the lamps could at most say.
+    driven: f64,
     lamp: f64,
     largest: f64,
     geometry: f64,
@@ -253,6 +266,7 @@ fn box_geometry_and_brake_lamps_do_not_give_the_cause_away_in_benchmark_v3() {
             scenario,
             windows: test.len(),
             random: uniform_among(&test, |_| true),
+            driven: uniform_among(&test, |c| c.has_driver),
             lamp: uniform_among(&test, |c| c.lamps_lit),
             largest: largest(&test),
             geometry: geometry_only(&train, &test, &cfg),
@@ -262,13 +276,14 @@ fn box_geometry_and_brake_lamps_do_not_give_the_cause_away_in_benchmark_v3() {
         "benchmark v3, {} clips per scenario, trained on seed {TRAIN_SEED}, scored on seed {TEST_SEED}:",
         clip_count()
     );
-    println!("scenario             windows  random  lamp-only  largest  geometry-only");
+    println!("scenario             windows  random  driven  lamp-only  largest  geometry-only");
     for r in &table {
         println!(
-            "{:<20} {:>7}  {:>6.1}  {:>9.1}  {:>7.1}  {:>13.1}",
+            "{:<20} {:>7}  {:>6.1}  {:>6.1}  {:>9.1}  {:>7.1}  {:>13.1}",
             r.scenario.as_str(),
             r.windows,
             r.random,
+            r.driven,
             r.lamp,
             r.largest,
             r.geometry
@@ -290,6 +305,15 @@ fn box_geometry_and_brake_lamps_do_not_give_the_cause_away_in_benchmark_v3() {
             "{name}: lamp-only scores {:.1} against chance {:.1}",
             r.lamp,
             r.random
+        );
+        let chance = r.random.max(r.driven);
+        assert!(
+            r.lamp <= chance + 3.0,
+            "{name}: lamp-only scores {:.1}, above chance {chance:.1} (all candidates {:.1}, \
+             the vehicles with a driver {:.1}): the lamps single out the cause",
+            r.lamp,
+            r.random,
+            r.driven
         );
         // Issue 24's goal is 60 in both crossing scenarios. Crossing vehicle meets it;
         // crossing pedestrian does not yet (round 2: 62.8 here). Where the cause's last-frame
