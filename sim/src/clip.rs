@@ -335,6 +335,8 @@ pub fn simulate_clip(
     index: usize,
     scenario: Scenario,
 ) -> anyhow::Result<(Accepted, u32)> {
+    // Under domain randomisation the clip has its own camera, noise and density.
+    let cfg = &*cfg.for_clip(seed, index);
     let timing = Timing::new(cfg);
     let cam = CameraModel::from_config(&cfg.camera);
     let mut rng = clip_rng(seed, index, 0);
@@ -361,6 +363,7 @@ pub fn label_clip(
     scenario: Scenario,
 ) -> anyhow::Result<(Clip, Accepted, u32)> {
     let (acc, attempts) = simulate_clip(cfg, seed, index, scenario)?;
+    let cfg = &*cfg.for_clip(seed, index);
     let clip = clip_record(cfg, index, scenario, &acc);
     Ok((clip, acc, attempts))
 }
@@ -373,8 +376,9 @@ pub fn generate_clip(
     scenario: Scenario,
     opts: ClipOptions,
 ) -> anyhow::Result<ClipOutput> {
-    let timing = Timing::new(cfg);
     let (clip, acc, attempts) = label_clip(cfg, seed, index, scenario)?;
+    let cfg = &*cfg.for_clip(seed, index);
+    let timing = Timing::new(cfg);
     let spec = &acc.spec;
     let n = timing.frames;
 

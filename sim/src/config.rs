@@ -24,11 +24,69 @@ pub struct SimConfig {
     pub appearance: AppearanceConfig,
     pub ego: EgoConfig,
     pub detections: DetectionsConfig,
+    /// Domain randomisation: per-clip draws of the camera, the sensor noise and the traffic
+    /// density from ranges ([`RandomiseConfig`]). Left out of the serialised config while no
+    /// range is set, so every data set made without it keeps a byte-identical
+    /// `generator.config`.
+    #[serde(skip_serializing_if = "RandomiseConfig::is_off")]
+    pub randomise: RandomiseConfig,
     /// Which benchmark generation the scenario builders draw ([`Generation`]). Left out of
     /// the serialised config while it is the default (v2), so a v2 data set's
     /// `generator.config` stays byte-identical to the one made before v3 existed.
     #[serde(skip_serializing_if = "Generation::is_v2")]
     pub generation: Generation,
+}
+
+/// Domain randomisation (issue 28 item 4): each range set here replaces, clip by clip, the
+/// single value of the section it names with a uniform draw from `[min, max]`. A model trained
+/// on such a set has seen many cameras and many streets, which real footage brings (other
+/// lenses, mounts, sensors, towns). The draws come from their own random stream
+/// ([`SimConfig::for_clip`]), so a range of `[x, x]` makes exactly the clips that setting `x`
+/// makes (tested); a clip's scene is then drawn as any clip of that configuration is.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RandomiseConfig {
+    /// `camera.hfov_deg` range, degrees.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hfov_deg: Option<[f64; 2]>,
+    /// `camera.height_m` range, metres.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub camera_height_m: Option<[f64; 2]>,
+    /// `camera.pitch_deg` range, degrees.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pitch_deg: Option<[f64; 2]>,
+    /// A factor on both ends of `lighting.brightness_min..max` (0.8 darker, 1.2 brighter).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub brightness_scale: Option<[f64; 2]>,
+    /// `lighting.noise` range (0–255 amplitude).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise: Option<[f64; 2]>,
+    /// `traffic.density` range.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density: Option<[f64; 2]>,
+}
+
+impl RandomiseConfig {
+    /// No range is set: every clip uses the configuration as written.
+    pub fn is_off(&self) -> bool {
+        *self == RandomiseConfig::default()
+    }
+
+    /// Does it vary the camera (so no single calibration describes the data set)?
+    pub fn varies_camera(&self) -> bool {
+        self.hfov_deg.is_some() || self.camera_height_m.is_some() || self.pitch_deg.is_some()
+    }
+
+    fn ranges(&self) -> [(&'static str, Option<[f64; 2]>, (f64, f64)); 6] {
+        [
+            ("hfov_deg", self.hfov_deg, (30.0, 120.0)),
+            ("camera_height_m", self.camera_height_m, (0.5, 3.0)),
+            ("pitch_deg", self.pitch_deg, (-10.0, 15.0)),
+            ("brightness_scale", self.brightness_scale, (0.2, 2.0)),
+            ("noise", self.noise, (0.0, 40.0)),
+            ("density", self.density, (0.0, 4.0)),
+        ]
+    }
 }
 
 /// A benchmark generation: the rules by which scenes are drawn. The generator version in
@@ -355,8 +413,60 @@ impl SimConfig {
         serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
     }
 
+    /// The configuration clip `index` of a data set of `seed` is made with: this one, or under
+    /// domain randomisation ([`RandomiseConfig`]) a copy with each randomised value drawn for
+    /// the clip. The draws use their own stream of [`crate::clip::clip_rng`] (purpose 3), in a
+    /// fixed order, so the same clip always gets the same camera and the scene's own random
+    /// stream is not consumed. The copy has no ranges left: deriving it again returns it.
+    pub fn for_clip(&self, seed: u64, index: usize) -> std::borrow::Cow<'_, SimConfig> {
+        use rand::Rng as _;
+        if self.randomise.is_off() {
+            return std::borrow::Cow::Borrowed(self);
+        }
+        let mut rng = crate::clip::clip_rng(seed, index, 3);
+        let r = &self.randomise;
+        let mut cfg = self.clone();
+        // Each range is drawn whether or not it is set, so setting one range never moves the
+        // draws of another.
+        let mut draw = |range: Option<[f64; 2]>| {
+            let u: f64 = rng.random();
+            range.map(|[lo, hi]| lo + u * (hi - lo))
+        };
+        if let Some(v) = draw(r.hfov_deg) {
+            cfg.camera.hfov_deg = v;
+        }
+        if let Some(v) = draw(r.camera_height_m) {
+            cfg.camera.height_m = v;
+        }
+        if let Some(v) = draw(r.pitch_deg) {
+            cfg.camera.pitch_deg = v;
+        }
+        if let Some(v) = draw(r.brightness_scale) {
+            cfg.lighting.brightness_min = self.lighting.brightness_min * v;
+            cfg.lighting.brightness_max = self.lighting.brightness_max * v;
+        }
+        if let Some(v) = draw(r.noise) {
+            cfg.lighting.noise = v;
+        }
+        if let Some(v) = draw(r.density) {
+            cfg.traffic.density = v;
+        }
+        // The clip's configuration is one camera, one noise, one density: no ranges left, so
+        // deriving it again changes nothing.
+        cfg.randomise = RandomiseConfig::default();
+        std::borrow::Cow::Owned(cfg)
+    }
+
     /// Rejects values the simulator cannot honour, naming the field.
     pub fn check(&self) -> anyhow::Result<()> {
+        for (name, range, (lo, hi)) in self.randomise.ranges() {
+            if let Some([a, b]) = range {
+                anyhow::ensure!(
+                    a.is_finite() && b.is_finite() && a <= b && lo <= a && b <= hi,
+                    "randomise.{name} must be [min, max] with min ≤ max, within [{lo}, {hi}]; got [{a}, {b}]"
+                );
+            }
+        }
         let c = &self.clip;
         anyhow::ensure!(
             c.fps > 0.0 && c.fps <= 60.0,
@@ -656,6 +766,15 @@ time_gap_s = [1.0, 1.8]    # IDM desired time gap range, s
 min_gap_m = 2.0            # IDM minimum gap, m
 yield_horizon_s = 3.0      # yield to agents perceived (constant velocity) to enter the path within this time
 reaction_threshold = 0.4   # a constraint taking ≥ this off the free acceleration (m/s²) = stop
+
+# [randomise]          # domain randomisation: per clip, draw these from [min, max] instead
+                       # of the single values above (sim/configs/domain-randomised.toml)
+# hfov_deg = [60.0, 95.0]
+# camera_height_m = [1.1, 1.7]
+# pitch_deg = [0.0, 4.5]
+# brightness_scale = [0.75, 1.1]   # a factor on lighting.brightness_min and _max
+# noise = [1.0, 8.0]
+# density = [0.7, 2.2]
 
 [detections]           # --detections: noisy detector output without track ids
 miss_rate = 0.08       # base probability of missing a box (higher when small or occluded)

@@ -280,7 +280,10 @@ pub fn manifest(seed: u64, config: &SimConfig, scenarios: &[Scenario]) -> Datase
             width: config.camera.width,
             height: config.camera.height,
         },
-        camera: Some(CameraModel::from_config(&config.camera).contract()),
+        // Under a randomised camera no one calibration describes the clips: the contract's
+        // "not calibrated" (each clip's camera is drawn from `generator.config.randomise`).
+        camera: (!config.randomise.varies_camera())
+            .then(|| CameraModel::from_config(&config.camera).contract()),
         splits: split(scenarios),
         generator: Some(Generator {
             name: "causeway-sim".to_string(),
