@@ -66,6 +66,9 @@ pub struct RandomiseConfig {
     pub density: Option<[f64; 2]>,
 }
 
+/// (field name, the range if set, the bounds it must lie in).
+type NamedRange = (&'static str, Option<[f64; 2]>, (f64, f64));
+
 impl RandomiseConfig {
     /// No range is set: every clip uses the configuration as written.
     pub fn is_off(&self) -> bool {
@@ -77,7 +80,8 @@ impl RandomiseConfig {
         self.hfov_deg.is_some() || self.camera_height_m.is_some() || self.pitch_deg.is_some()
     }
 
-    fn ranges(&self) -> [(&'static str, Option<[f64; 2]>, (f64, f64)); 6] {
+    /// Each range with its field name and the bounds [`SimConfig::check`] holds it to.
+    fn ranges(&self) -> [NamedRange; 6] {
         [
             ("hfov_deg", self.hfov_deg, (30.0, 120.0)),
             ("camera_height_m", self.camera_height_m, (0.5, 3.0)),
