@@ -186,6 +186,12 @@ pub struct ModelInfo {
     pub operators: Vec<Operator>,
     /// One line from the card: input size, window, what it was trained on.
     pub summary: String,
+    /// What its training labels were, in words ("simulator-supervised (counterfactual
+    /// records)", "weakly supervised (go/stop only)", "reviewer-supervised (N reviewed clips)",
+    /// or "supervision not recorded"): [`crate::supervision::Supervision`] (issue 28).
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = String))]
+    pub supervision: crate::supervision::Supervision,
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -24,6 +24,8 @@ pub mod metrics;
 pub mod narration;
 /// Two models on the same clips: fixed / broken / still wrong, McNemar (issue 26, H).
 pub mod paired;
+/// A model's supervision, named for what it is (issue 28 item 1, engineer S).
+pub mod supervision;
 pub mod table;
 pub mod tracking_metrics;
 pub mod validate;

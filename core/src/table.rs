@@ -31,6 +31,11 @@ pub struct MethodRow {
     /// score, or the ego-motion rule's frame difference), when there is one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fitted_threshold: Option<f64>,
+    /// What a learned method was trained with, in words (issue 28): "simulator-supervised
+    /// (counterfactual records)", "weakly supervised (go/stop only)", …; "rule (no trained model)"
+    /// for a rule baseline. "supervision not recorded" in tables written before it was.
+    #[serde(default)]
+    pub supervision: crate::supervision::Supervision,
     /// Every scenario's metrics; each carries its clip-bootstrap `ci95` intervals and `clips`.
     pub scenarios: BTreeMap<Scenario, Metrics>,
 }

@@ -252,7 +252,7 @@ pub fn ClipsPage() -> impl IntoView {
                 {move || match list.get() {
                     None => view! { <p class="loading">"Loading clips…"</p> }.into_any(),
                     Some(Err(e)) => view! { <p class="error">{e.message}</p> }.into_any(),
-                    Some(Ok(l)) => view! { <ClipGrid list=l offset=query.get().1 comparison=comparison.get_untracked() /> }.into_any(),
+                    Some(Ok(l)) => view! { <ClipGrid list=l offset=query.get().1 comparison=comparison.get_untracked() models=models /> }.into_any(),
                 }}
             </section>
         </div>
@@ -421,7 +421,9 @@ fn FilterSidebar(
                 } else {
                     " (stored results only)"
                 };
-                (m.name.clone(), format!("{}{note}", m.name))
+                // What it was trained with, beside its name (issue 28).
+                let label = crate::supervision::option_label(&m.name, &m.supervision);
+                (m.name.clone(), format!("{label}{note}"))
             })
             .collect()
     });
@@ -501,25 +503,40 @@ fn verdict_words(v: Option<Verdict>, labelled: bool) -> (&'static str, &'static 
 }
 
 #[component]
-fn ClipGrid(list: ClipList, offset: u64, comparison: Option<Comparison>) -> impl IntoView {
+fn ClipGrid(
+    list: ClipList,
+    offset: u64,
+    comparison: Option<Comparison>,
+    models: RwSignal<Vec<ModelInfo>>,
+) -> impl IntoView {
     let loc = route::location();
     let total = list.total;
     let shown = list.items.len() as u64;
-    let model_note = match &list.model {
+    // Each model named with what it was trained with (issue 28), once the model list is in.
+    let named = move |m: &ModelRef| {
+        models.with(|l| match crate::supervision::of_model(l, &m.sha256) {
+            Some(s) => format!("{} ({})", m.name, s.short()),
+            None => m.name.clone(),
+        })
+    };
+    let all_unlabelled = list.items.iter().all(|i| !i.labelled);
+    let (model, operator) = (list.model.clone(), list.operator);
+    let model_b = comparison.as_ref().map(|c| c.b.clone());
+    let model_note = move || match &model {
         // A page of clips without ground truth has the model's numbers but no verdict.
-        Some(m) if list.items.iter().all(|i| !i.labelled) => format!(
+        Some(m) if all_unlabelled => format!(
             "the model's numbers: {} · {} (no verdicts without ground truth)",
-            m.name,
-            list.operator.as_str()
+            named(m),
+            operator.as_str()
         ),
-        Some(m) => match &comparison {
-            Some(c) => format!(
+        Some(m) => match &model_b {
+            Some(b) => format!(
                 "model A: {} · {}; each card also says what model B ({}) answers",
-                m.name,
-                list.operator.as_str(),
-                c.b.name
+                named(m),
+                operator.as_str(),
+                named(b)
             ),
-            None => format!("verdicts of {} · {}", m.name, list.operator.as_str()),
+            None => format!("verdicts of {} · {}", named(m), operator.as_str()),
         },
         None => "no model has results for these clips yet".into(),
     };
@@ -546,7 +563,7 @@ fn ClipGrid(list: ClipList, offset: u64, comparison: Option<Comparison>) -> impl
     view! {
         <div class="grid-head">
             <span data-testid="clip-count">{format!("{}–{} of {total} clips", offset + 1, offset + shown)}</span>
-            <span class="hint">{model_note}</span>
+            <span class="hint" data-testid="grid-model-note">{model_note}</span>
             <span class="spacer"></span>
             {(offset > 0).then(|| view! { <a class="button" href=page_link(offset.saturating_sub(PAGE))>"← previous"</a> })}
             {(offset + shown < total).then(|| view! { <a class="button" href=page_link(offset + PAGE)>"next →"</a> })}

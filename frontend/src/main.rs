@@ -27,6 +27,7 @@ mod queue; // issue 26 item 3: the disagreement queue and adjudication
 mod route;
 mod session;
 mod settings; // issue 26 item 5: the key map, its overlay and settings page
+mod supervision; // issue 28 item 1: what each model was trained with
 mod upload;
 
 fn main() {

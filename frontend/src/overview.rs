@@ -18,6 +18,11 @@
 //! the method's flag rule as its name's tooltip ([`flag_rule_title`]). The chart draws mAcc's
 //! interval as a whisker on each bar. Two short lines per cell keep seven columns inside the
 //! 1280 px table column; the longer words live in tooltips and one hint line.
+//!
+//! Named for what it is (issue 28): a learned method's name is followed by its supervision in
+//! short ("simulator-supervised", "weakly supervised"; the full words as its tooltip), in the
+//! table, the chart's legend and the contrast note, so a simulator-supervised number is never
+//! read as the paper's go/stop-only setting. `data-method` stays the method's name.
 
 use causeway_core::Scenario;
 use causeway_core::api::{DatasetInfo, MetricsResponse};
@@ -249,6 +254,19 @@ fn ExportLinks() -> impl IntoView {
     }
 }
 
+/// What a learned method was trained with, (short, full words); `None` for a rule.
+pub fn supervision_words(row: &MethodRow) -> Option<(String, String)> {
+    (row.kind != MethodKind::Baseline).then(|| (row.supervision.short(), row.supervision.words()))
+}
+
+/// A method's name with its supervision in short, where only one line of text fits.
+pub fn name_with_supervision(row: &MethodRow) -> String {
+    match supervision_words(row) {
+        Some((short, _)) => format!("{} ({short})", row.method),
+        None => row.method.clone(),
+    }
+}
+
 fn method_label(row: &MethodRow) -> String {
     let kind = match row.kind {
         MethodKind::Intervention => "",
@@ -393,6 +411,8 @@ struct TableCell {
 /// behind its cells and its cells in [`COLUMNS`] order.
 struct TableRow {
     label: String,
+    /// A learned method's supervision: (short, full words); `None` for a rule baseline.
+    supervision: Option<(String, String)>,
     rule: String,
     scored: bool,
     clips: u64,
@@ -521,6 +541,7 @@ fn MetricsTable(table: Table, scenario: Scenario) -> impl IntoView {
             let values = m.map(column_values).unwrap_or([(None, None); 7]);
             TableRow {
                 label: method_label(r),
+                supervision: supervision_words(r),
                 rule: flag_rule_title(r),
                 scored: scored(r),
                 // The cell's own count; a table from before the intervals has only the tab's.
@@ -569,11 +590,14 @@ fn MetricsTable(table: Table, scenario: Scenario) -> impl IntoView {
                     .into_iter()
                     .map(|row| {
                         let best = best.clone();
-                        let TableRow { label, rule, scored: is_scored, clips, cells } = row;
+                        let TableRow { label, supervision, rule, scored: is_scored, clips, cells } = row;
                         let method = label.clone();
                         view! {
                             <tr data-testid="metrics-row" data-method=method data-scored=is_scored.to_string() data-clips=clips>
-                                <td class="method" title=rule data-testid="method-name">{label}</td>
+                                <td class="method" title=rule data-testid="method-name">
+                                    {label}
+                                    {supervision.map(|(short, full)| view! { <span class="supervision" data-testid="method-supervision" title=full>{short}</span> })}
+                                </td>
                                 {cells
                                     .into_iter()
                                     .enumerate()
@@ -632,7 +656,7 @@ fn ContrastNote(table: Table, scenario: Scenario) -> impl IntoView {
             };
             Some(format!(
                 "{}: removing the risk object changes P(go) by {risk:+.2} on average, removing another object by {other:+.2}{ratio}.",
-                r.method
+                name_with_supervision(r)
             ))
         })
         .collect();
@@ -676,8 +700,8 @@ fn MaccChart(table: Table) -> impl IntoView {
                     // No whisker over a single clip: its every resample is the point itself.
                     let ci = cell.and_then(|m| m.ci95.macc).filter(|_| v.is_some() && clips > 1);
                     let title = match ci {
-                        Some(ci) => format!("{} · {}: mAcc {text}, 95 % clip-bootstrap interval over {}: {} %", r.method, words(&wire(s)), clips_words(clips), interval_range(ci)),
-                        None => format!("{} · {}: mAcc {text}", r.method, words(&wire(s))),
+                        Some(ci) => format!("{} · {}: mAcc {text}, 95 % clip-bootstrap interval over {}: {} %", name_with_supervision(r), words(&wire(s)), clips_words(clips), interval_range(ci)),
+                        None => format!("{} · {}: mAcc {text}", name_with_supervision(r), words(&wire(s))),
                     };
                     // The label clears the whisker, which may reach past the bar.
                     let label_x = left + ci.map_or(w, |ci| w.max(ci[1] * bar_w)) + 3.0;
@@ -720,7 +744,7 @@ fn MaccChart(table: Table) -> impl IntoView {
                 {methods
                     .iter()
                     .enumerate()
-                    .map(|(i, r)| view! { <li data-testid="chart-legend-item" data-colour=method_colour(i)><span class="swatch" style:background=method_colour(i)></span>{r.method.clone()}</li> })
+                    .map(|(i, r)| view! { <li data-testid="chart-legend-item" data-colour=method_colour(i)><span class="swatch" style:background=method_colour(i)></span>{name_with_supervision(r)}</li> })
                     .collect_view()}
             </ul>
         </figure>
@@ -866,6 +890,51 @@ mod tests {
         assert!(ci_hint(1).contains("1 clip, so there is no spread"));
         assert!(ci_hint(24).contains("24 clips drawn with replacement"));
         assert!(ci_hint(24).contains(". Coverage: share of ground-truth samples"));
+    }
+
+    #[test]
+    fn a_learned_row_names_its_supervision_and_a_rule_does_not() {
+        let row = |kind: &str, supervision: Option<&str>| -> MethodRow {
+            let mut json = serde_json::json!({
+                "method": "m conv-mask", "kind": kind, "model_sha256": null, "operator": null, "scenarios": {},
+            });
+            if let Some(s) = supervision {
+                json["supervision"] = serde_json::json!(s);
+            }
+            serde_json::from_value(json).expect("a row")
+        };
+        let simulator = row(
+            "intervention",
+            Some("simulator-supervised (counterfactual records)"),
+        );
+        assert_eq!(
+            supervision_words(&simulator),
+            Some((
+                "simulator-supervised".to_owned(),
+                "simulator-supervised (counterfactual records)".to_owned()
+            ))
+        );
+        assert_eq!(
+            name_with_supervision(&simulator),
+            "m conv-mask (simulator-supervised)"
+        );
+        let weak = row(
+            "attention",
+            Some("weakly supervised (go/stop only); no intervention"),
+        );
+        assert_eq!(
+            name_with_supervision(&weak),
+            "m conv-mask (weakly supervised)"
+        );
+        // A table from before issue 28: not guessed.
+        assert_eq!(
+            name_with_supervision(&row("intervention", None)),
+            "m conv-mask (supervision not recorded)"
+        );
+        assert_eq!(
+            supervision_words(&row("baseline", Some("rule (no trained model)"))),
+            None
+        );
     }
 
     #[test]

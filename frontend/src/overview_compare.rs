@@ -106,7 +106,8 @@ pub fn OverviewCompare(dataset: String, split: String) -> impl IntoView {
                         let current = chosen.get().map(|(a, b)| if key == "model" { a } else { b });
                         models.get().into_iter().map(|m| {
                             let sel = current.as_deref() == Some(m.name.as_str());
-                            view! { <option value=m.name.clone() selected=sel>{m.name.clone()}</option> }
+                            let label = crate::supervision::option_label(&m.name, &m.supervision);
+                            view! { <option value=m.name.clone() selected=sel>{label}</option> }
                         }).collect_view()
                     }}
                 </select>

@@ -412,7 +412,7 @@ fn PerceptionRow(d: DatasetInfo, r: RwSignal<Loaded>) -> impl IntoView {
                 };
                 view! {
                     <tr data-testid="perception-row" data-source=kind data-dataset=name.clone() data-method=method.clone()>
-                        {head(format!("{method} · {labels}"))}
+                        {head(format!("{} · {labels}", crate::overview::name_with_supervision(row)))}
                         {tracking}
                         {accs}
                     </tr>

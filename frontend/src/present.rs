@@ -13,6 +13,10 @@
 //! the clip view's own ([`crate::clip::RiskChart`]) on a still [`ClipState`]; the PNG draws its
 //! own copy of the chart with canvas calls, since an SVG on the page cannot be painted into a
 //! canvas without an asynchronous image round trip.
+//!
+//! Named for what it is (issue 28): under the caption, which model gave these numbers and what
+//! it was trained with, in one plain sentence (the server's model list, looked up by the graph's
+//! sha256; [`crate::supervision`]); the exported PNG carries the same sentence.
 
 use causeway_core::TrackId;
 use causeway_core::api::{ClipDetail, ClipKey, WindowScores};
@@ -144,6 +148,18 @@ fn Stage(d: ClipDetail) -> impl IntoView {
         return view! { <p class="error">"This clip has no scored window."</p> }.into_any();
     };
     let threshold = results.threshold;
+    // Which model thinks so, and what it was taught with (issue 28).
+    let models = crate::supervision::model_list();
+    let (model_name, model_sha) = (
+        results.provenance.model.name.clone(),
+        results.provenance.model.sha256.clone(),
+    );
+    let model_line = Memo::new(move |_| {
+        models.with(|list| {
+            crate::supervision::of_model(list, &model_sha)
+                .map(|s| format!("The model, {model_name}, {}", s.predicate()))
+        })
+    });
     let truth = truth_of(&d);
     let all = steps(&w);
     let count = all.len();
@@ -218,7 +234,10 @@ fn Stage(d: ClipDetail) -> impl IntoView {
     let export = move |_| {
         if let Some(img) = img_ref.get_untracked() {
             let removed = current();
-            let text = caption.get_untracked();
+            let text = match model_line.get_untracked() {
+                Some(line) => format!("{} {line}", caption.get_untracked()),
+                None => caption.get_untracked(),
+            };
             d.with_value(|d| {
                 w.with_value(|w| {
                     let boxes = drawn_boxes(d, frame, predicted, removed).0;
@@ -276,6 +295,7 @@ fn Stage(d: ClipDetail) -> impl IntoView {
             <div class="present-chart"><RiskChart s=chart_state /></div>
         </div>
         <p class="caption" data-testid="caption">{move || caption.get()}</p>
+        <p class="note" data-testid="present-supervision">{move || model_line.get().unwrap_or_default()}</p>
         {abstains.map(|a| view! { <p class="note" data-testid="abstains">{a}</p> })}
         {notes.into_iter().map(|n| view! { <p class="note gt-note" data-testid="gt-out-of-frame">{n}</p> }).collect_view()}
         <p class="legend-line">

@@ -282,6 +282,8 @@ fn ReviewerRow(
     let writing = RwSignal::new(false);
     let new_cause = RwSignal::new("object".to_owned());
     let new_objects = RwSignal::new(String::new());
+    let new_comment = RwSignal::new(String::new());
+    let new_ambiguous = RwSignal::new(false);
     let id = row.id;
     let clip_name = row.clip.to_string();
     let (first_name, second_name) = (row.first.reviewer.clone(), row.second.reviewer.clone());
@@ -341,8 +343,8 @@ fn ReviewerRow(
                         },
                         cause,
                         window: None,
-                        ambiguous: false,
-                        comment: String::new(),
+                        ambiguous: new_ambiguous.get_untracked(),
+                        comment: new_comment.get_untracked().trim().to_owned(),
                         version: 0,
                     }),
                 ),
@@ -372,6 +374,8 @@ fn ReviewerRow(
                                 <option value="none">"nothing (the driver went)"</option>
                             </select>
                             <input data-testid="new-objects" placeholder="object numbers, e.g. 2 5" prop:value=new_objects on:input=move |ev| new_objects.set(event_target_value(&ev)) />
+                            <input data-testid="new-comment" class="new-comment" placeholder="why (kept in the audit)" prop:value=new_comment on:input=move |ev| new_comment.set(event_target_value(&ev)) />
+                            <label class="new-ambiguous"><input type="checkbox" data-testid="new-ambiguous" prop:checked=new_ambiguous on:change=move |ev| new_ambiguous.set(event_target_checked(&ev)) />"ambiguous"</label>
                             <button data-testid="save-new" on:click={
                                 let submit_new = submit_new.clone();
                                 move |_| submit_new()

@@ -73,8 +73,44 @@ TABLE2_OURS = [
      "Partial CNN + Object / Conv / TwI (the paper's model)"),
     ("Partial CNN + Object / feature-map removal / TwI (not a paper row)", "cf_feature_adamw_geo", None),
 ]
+# Issue 28: the weakly supervised counterpart of the last paper row, same recipe (constant rate,
+# seed 0, 2797 steps): the paper's own supervision. Shown beside the simulator-supervised rows.
+TABLE2_WEAK = ("Partial CNN + Object / Conv / TwI, weakly supervised (matched holes)", "matched_adamw_geo",
+               "Partial CNN + Object / Conv / TwI (the paper's model)")
 # Runs of other variants than the reference's (baselines): shown, never picked as the reference.
 REFERENCE_VARIANT = "partial_cnn_object"
+
+# Issue 28: every row names its supervision, in the words of causeway_core::supervision (the
+# explorer's and `causeway evaluate`'s): the headline, then a detail after a semicolon.
+SIMULATOR = "simulator-supervised (counterfactual records)"
+WEAK = "weakly supervised (go/stop only)"
+
+
+def supervision(config: dict | None) -> str | None:
+    """What a run's training labels were, by the rule of export.py's `supervision()`: no
+    intervention is go/stop only; scheme `counterfactual` reads the simulator's records; the other
+    schemes (and none) are go/stop only. `None` when the run's config is not at hand."""
+    if not config:
+        return None
+    if not config.get("intervention"):
+        return f"{WEAK}; no intervention"
+    scheme = (config.get("training") or {}).get("scheme")
+    if scheme == "counterfactual":
+        return SIMULATOR
+    if scheme in (None, "paper", "balanced", "matched"):
+        return WEAK
+    return None
+
+
+def short_supervision(words: str | None) -> str:
+    """The few words a table row carries after its name."""
+    if words is None:
+        return "supervision not recorded"
+    return words.split(" (")[0]
+
+
+def with_supervision(label: str, config: dict | None) -> str:
+    return f"{label} · {short_supervision(supervision(config))}"
 
 # The paper, Table 2 (mAcc, %, per scenario CV / CP / PV / C) and Table 3 (mAcc, %).
 PAPER_TABLE2 = {
@@ -223,8 +259,9 @@ def main() -> None:
         ev = json.loads(Path(path).read_text())
         assert ev["split"] == "test", f"{path}: RESULTS.md is made from the test split only"
         also.append((label, ev))
-    rows = [(args.reference_label, ref)] + also + \
-           [(NAMES[s], evals[s]) for s in schemes]
+    ref_config = configs.get(args.reference_run) if args.reference_run else None
+    rows = [(with_supervision(args.reference_label, ref_config) if ref_config else args.reference_label, ref)] + also + \
+           [(with_supervision(NAMES[s], configs[s]), evals[s]) for s in schemes]
 
     def val_score(s: str) -> float:  # mean mAcc over the paper's four scenarios, on val
         return sum(vals[s]["risk"][sc]["macc"] for sc in PAPER_SCENARIOS if sc in vals[s]["risk"]) / len(PAPER_SCENARIOS)
@@ -287,7 +324,7 @@ def main() -> None:
             m = metrics[s]
             w = wall_seconds(cmp_dir / f"{s}.time")
             t = configs[s]["training"]
-            lines.append(f"| {NAMES[s]} | `{configs[s]['variant']}` | {t.get('optimizer', 'adam')} ({t['weight_decay']:g}) | "
+            lines.append(f"| {with_supervision(NAMES[s], configs[s])} | `{configs[s]['variant']}` | {t.get('optimizer', 'adam')} ({t['weight_decay']:g}) | "
                          f"{configs[s]['model'].get('geometry', 0) or 'no'} | {t['seed']} | {m['epochs']} | {m['steps']} | "
                          f"{configs[s]['threads']} | {m['train_seconds']} | "
                          f"{m['train_windows_per_s']} | "
@@ -335,7 +372,7 @@ def main() -> None:
         lines += ["", "## Test split: Acc@0.5 %", ""] + risk_table(rows, "acc_50")
     # Heights are in input pixels, so a run with another input size cannot share the columns.
     ref_input = configs[args.reference_run]["model"]["input_height"] if args.reference_run in configs else None
-    other_size = {NAMES[s] for s in schemes
+    other_size = {with_supervision(NAMES[s], configs[s]) for s in schemes
                   if ref_input is not None and configs[s]["model"]["input_height"] != ref_input}
     lines += height_table([(label, ev) for label, ev in rows if label not in other_size])
     if other_size:
@@ -378,28 +415,54 @@ def main() -> None:
 
 def table2_ours(cmp_dir: Path) -> list[str]:
     """Our retrained Table 2 rows beside the paper's (test split; the paper's numbers are HDD
-    mAcc against detections, so compare directions, not levels)."""
+    mAcc against detections, so compare directions, not levels). Each row names its supervision
+    (issue 28): the paper's TwI is weakly supervised (go/stop only), ours simulator-supervised
+    except the weakly supervised row of the last paper row, trained at the same recipe."""
+    table = TABLE2_OURS + [TABLE2_WEAK]
     evals = {stem: json.loads((cmp_dir / f"{stem}.test.eval.json").read_text())
-             for _, stem, _ in TABLE2_OURS if (cmp_dir / f"{stem}.test.eval.json").exists()}
+             for _, stem, _ in table if (cmp_dir / f"{stem}.test.eval.json").exists()}
     assert all(ev["split"] == "test" for ev in evals.values())
-    rows = [(label, stem, paper) for label, stem, paper in TABLE2_OURS if stem in evals]
+    rows = [(label, stem, paper) for label, stem, paper in table if stem in evals]
     if not rows:
         return []
+
+    def config(stem: str) -> dict | None:
+        # An RGB row is its Conv row's model (one training, two operators).
+        cfg = cmp_dir / stem.removesuffix("_rgb") / "config.json"
+        return json.loads(cfg.read_text()) if cfg.exists() else None
+
+    def mean(stem: str) -> float | None:
+        if stem not in evals:
+            return None
+        return sum(evals[stem]["risk"][sc]["macc"] for sc in PAPER_SCENARIOS) / 4
+
     out = ["", "## Test split: the paper's Table 2 ablation, retrained at the constant-rate recipe", "",
            "Each of our rows is a run above (same data, 2797 steps, seed 0, AdamW 0.01 at a constant learning rate; box geometry only where "
-           "there is an object branch for it to join); TwI is counterfactual-supervised training with "
-           "intervention; an RGB row is its Conv row's model scored with the RGB mask (one training, two "
+           "there is an object branch for it to join); TwI is training with intervention, and each row says under "
+           f"which supervision: **{SIMULATOR}** (`--scheme counterfactual`: the simulator's re-runs say which "
+           "removal frees the ego, which real footage cannot say) or **" + WEAK + "** (the paper's setting: "
+           "a row without TwI, or the leak-free `matched` holes). The paper's TwI rows are weakly supervised; of our TwI "
+           "rows only the last is, the others were not retrained weakly supervised at this budget. An RGB row is its "
+           "Conv row's model scored with the RGB mask (one training, two "
            "operators, as in the paper). mAcc %, CV / CP / PV / C, ours then the paper's (HDD: compare "
            "directions, not levels). Rows not listed were not retrained here.", "",
-           "| row | ours CV | CP | PV | C | mean | the paper's CV / CP / PV / C |",
-           "| --- | --- | --- | --- | --- | --- | --- |"]
+           "| row | supervision | ours CV | CP | PV | C | mean | the paper's CV / CP / PV / C |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for label, stem, paper in rows:
         ev = evals[stem]["risk"]
         ours = [ev[sc]["macc"] for sc in PAPER_SCENARIOS]
         theirs = " / ".join(f"{v:.1f}" for v in PAPER_TABLE2[paper]) if paper else "–"
-        out.append(f"| {label} | " + " | ".join(pct(v) for v in ours) + f" | {pct(sum(ours) / 4)} | {theirs} |")
+        words = supervision(config(stem)) or "supervision not recorded"
+        out.append(f"| {label} | {words} | " + " | ".join(pct(v) for v in ours) + f" | {pct(sum(ours) / 4)} | {theirs} |")
+    no_twi, weak, sim = mean("no_twi_adamw_geo"), mean(TABLE2_WEAK[1]), mean("cf_adamw_geo")
+    if None not in (no_twi, weak, sim):
+        # Differences of the printed (rounded) means, so the sentence adds up as read.
+        no_twi, weak, sim = (round(100 * v, 1) for v in (no_twi, weak, sim))
+        out += ["", f"With the object branch, at one budget and one seed (no interval): no TwI {no_twi:.1f}, weakly "
+                    f"supervised TwI {weak:.1f}, simulator-supervised TwI {sim:.1f} mean mAcc. Of the "
+                    f"{sim - no_twi:.1f} points TwI adds, {weak - no_twi:.1f} come with the paper's "
+                    f"go/stop supervision and {sim - weak:.1f} from the simulator's counterfactual records."]
     return out
-
 
 if __name__ == "__main__":
     main()

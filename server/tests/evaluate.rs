@@ -305,7 +305,7 @@ fn operators_can_be_chosen_and_the_table_is_printed_as_text_and_markdown() {
 
     let md = std::fs::read_to_string(&markdown).expect("markdown written");
     assert!(md.contains("| scenario | method | clips |"), "{md}");
-    assert!(md.contains("| crossing_vehicle | tiny conv-mask | 1 | 2 | 50.0 [50.0–50.0] | 100.0 [100.0–100.0] | 50.0 [50.0–50.0] | 55.0 [55.0–55.0] | 66.7 [66.7–66.7] | — | 66.7 [66.7–66.7] | 66.7 [66.7–66.7] | +0.225 [+0.225–+0.225] | +0.087 [+0.087–+0.087] |"), "{md}");
+    assert!(md.contains("| crossing_vehicle | tiny conv-mask (supervision not recorded) | 1 | 2 | 50.0 [50.0–50.0] | 100.0 [100.0–100.0] | 50.0 [50.0–50.0] | 55.0 [55.0–55.0] | 66.7 [66.7–66.7] | — | 66.7 [66.7–66.7] | 66.7 [66.7–66.7] | +0.225 [+0.225–+0.225] | +0.087 [+0.087–+0.087] |"), "{md}");
 }
 
 #[test]
@@ -403,6 +403,149 @@ fn every_method_in_the_table_has_intervals_and_clips_for_every_cell() {
     assert!(ego["fitted_threshold"].is_number());
     assert!(ego["scenarios"]["crossing_vehicle"]["go_stop_accuracy"].is_number());
     assert!(ego["scenarios"]["crossing_vehicle"]["macc"].is_null());
+}
+
+/// Issue 28: each learned row names its supervision, read from its registered card (the JSON's
+/// `supervision`, and in the text and markdown beside the name); a card that records none is
+/// "supervision not recorded"; the rule baselines say they are rules. `method` is unchanged.
+#[test]
+fn every_learned_row_names_its_supervision_from_its_card() {
+    let (tmp, db_path) = prepared();
+    let db_arg = db_path.to_str().expect("utf-8");
+    let rows = || -> Vec<(String, String, String)> {
+        let out = causeway(tmp.path(), &["evaluate", "--db", db_arg, "--json"]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let json: Value = serde_json::from_str(&stdout(&out)).expect("JSON output");
+        json["methods"]
+            .as_array()
+            .expect("methods")
+            .iter()
+            .map(|m| {
+                (
+                    m["method"].as_str().expect("method").to_owned(),
+                    m["kind"].as_str().expect("kind").to_owned(),
+                    m["supervision"]
+                        .as_str()
+                        .expect("a supervision on every row")
+                        .to_owned(),
+                )
+            })
+            .collect()
+    };
+    // The tiny card says nothing about its training: not guessed.
+    for (method, kind, supervision) in rows() {
+        let expected = if kind == "baseline" {
+            "rule (no trained model)"
+        } else {
+            "supervision not recorded"
+        };
+        assert_eq!(supervision, expected, "{method}");
+    }
+
+    // The same graph registered with a weakly supervised card (no `supervision` field: derived
+    // from the scheme, as models/'s export does).
+    runtime().block_on(async {
+        let db = Db::open(&db_path).await.expect("open");
+        db::runs::register_model(
+            db.pool(),
+            &ModelRow {
+                sha256: SHA.into(),
+                name: "tiny".into(),
+                variant: "partial_cnn_object".into(),
+                card: serde_json::json!({
+                    "name": "tiny",
+                    "trained_with_intervention": true,
+                    "training": {"scheme": "matched"},
+                }),
+                path: "tiny.onnx".into(),
+            },
+        )
+        .await
+        .expect("register");
+        db.close().await;
+    });
+    let rows = rows();
+    let learned: Vec<_> = rows
+        .iter()
+        .filter(|(_, kind, _)| kind != "baseline")
+        .collect();
+    assert_eq!(learned.len(), 2, "{rows:?}");
+    for (method, _, supervision) in learned {
+        assert!(
+            method == "tiny conv-mask" || method == "tiny rgb-mask",
+            "the name is kept: {method}"
+        );
+        assert_eq!(
+            supervision, "weakly supervised (go/stop only); leak-free matched holes",
+            "{method}"
+        );
+    }
+
+    let markdown = tmp.path().join("results.md");
+    let out = causeway(
+        tmp.path(),
+        &[
+            "evaluate",
+            "--db",
+            db_arg,
+            "--markdown",
+            markdown.to_str().expect("utf-8"),
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(
+        text.lines().any(|l| l.starts_with("crossing_vehicle")
+            && l.contains("tiny conv-mask (weakly supervised)")),
+        "{text}"
+    );
+    assert!(
+        text.contains("tiny conv-mask: weakly supervised (go/stop only); leak-free matched holes"),
+        "{text}"
+    );
+    assert!(
+        text.contains("the other rows: rule (no trained model)"),
+        "{text}"
+    );
+    let md = std::fs::read_to_string(&markdown).expect("markdown written");
+    assert!(
+        md.contains("| crossing_vehicle | tiny conv-mask (weakly supervised) | 1 | 2 |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("- tiny rgb-mask: weakly supervised (go/stop only); leak-free matched holes"),
+        "{md}"
+    );
+    // A rule's row keeps its bare name.
+    assert!(md.contains("| crossing_vehicle | largest | 1 |"), "{md}");
+}
+
+/// A `--json` file written before supervision was recorded still reads as a table.
+#[test]
+fn a_table_without_supervision_still_parses() {
+    let (tmp, db_path) = prepared();
+    let out = causeway(
+        tmp.path(),
+        &[
+            "evaluate",
+            "--db",
+            db_path.to_str().expect("utf-8"),
+            "--json",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mut json: Value = serde_json::from_str(&stdout(&out)).expect("JSON output");
+    for method in json["methods"].as_array_mut().expect("methods") {
+        method.as_object_mut().expect("a row").remove("supervision");
+    }
+    let table: causeway_core::table::Table =
+        serde_json::from_value(json).expect("an old table parses");
+    assert!(
+        table
+            .methods
+            .iter()
+            .all(|m| m.supervision == causeway_core::supervision::Supervision::Unknown)
+    );
 }
 
 #[test]

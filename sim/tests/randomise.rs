@@ -43,7 +43,10 @@ fn each_clip_draws_its_own_camera_within_the_ranges_and_always_the_same_one() {
         assert!(within(clip.traffic.density, r.density), "clip {i}");
         let [lo, hi] = r.brightness_scale.expect("set");
         let scale = clip.lighting.brightness_max / cfg.lighting.brightness_max;
-        assert!(clip.randomise.is_off(), "a clip's own configuration has no ranges left");
+        assert!(
+            clip.randomise.is_off(),
+            "a clip's own configuration has no ranges left"
+        );
         assert!(
             (lo - 1e-9..=hi + 1e-9).contains(&scale),
             "clip {i}: {scale}"

@@ -152,7 +152,7 @@ async fn two_reviewers_disagree_an_admin_adjudicates_and_kappa_follows() -> Resu
         }
     }
     ensure!(
-        candidates.len() >= 3,
+        candidates.len() >= 4,
         "the test data set has {} object clips with two tracks",
         candidates.len()
     );
@@ -306,5 +306,49 @@ async fn two_reviewers_disagree_an_admin_adjudicates_and_kappa_follows() -> Resu
         Some("[data-testid=agreement]"),
     )
     .await?;
+
+    // A fourth clip the two reviewers label differently: the admin writes a new label (both
+    // objects, a comment, marked ambiguous) and it becomes the ground truth with all of it.
+    let w = &candidates[3];
+    let (w_first, w_second) = (w.tracks[0].id, w.tracks[1].id);
+    switch_to(&b, &server, REVIEWER).await?;
+    put_label(&b, w.id.0, w_first).await?;
+    switch_to(&b, &server, REVIEWER2).await?;
+    put_label(&b, w.id.0, w_second).await?;
+    switch_to(&b, &server, ADMIN).await?;
+    b.client.goto(&format!("{}/queue", server.url)).await?;
+    let w_row = format!("[data-testid=reviewer-row][data-clip='{}']", w.clip);
+    b.wait_for(&format!("{w_row} [data-testid=pick-new]"))
+        .await?
+        .click()
+        .await?;
+    b.wait_for(&format!("{w_row} [data-testid=new-objects]"))
+        .await?
+        .send_keys(&format!("{} {}", w_first.0, w_second.0))
+        .await?;
+    b.wait_for(&format!("{w_row} [data-testid=new-comment]"))
+        .await?
+        .send_keys("both stood in the lane")
+        .await?;
+    b.wait_for(&format!("{w_row} [data-testid=new-ambiguous]"))
+        .await?
+        .click()
+        .await?;
+    look_at(&b, "queue-new-label", &w_row, None).await?;
+    b.wait_for(&format!("{w_row} [data-testid=save-new]"))
+        .await?
+        .click()
+        .await?;
+    eventually!("the new label is the ground truth", {
+        let d: ClipDetail = b.get_json(&format!("/api/clips/{}", w.id)).await?;
+        Ok(d.label.is_some_and(|l| {
+            let mut want = vec![w_first, w_second];
+            want.sort();
+            l.reviewer == ADMIN
+                && l.state.risk_objects == want
+                && l.state.comment == "both stood in the lane"
+                && l.state.ambiguous
+        }))
+    })?;
     b.close().await
 }

@@ -148,13 +148,14 @@ pub fn ComparePanel(s: ClipState) -> impl IntoView {
     let loc = route::location();
     let (id, a_name, operator, others) = s.detail.with_value(|d| {
         let a = d.results.as_ref().map(|r| r.provenance.model.name.clone());
-        let mut others: Vec<String> = d
+        // (name, sha256): the graph says what the model was trained with (issue 28).
+        let mut others: Vec<(String, String)> = d
             .available
             .iter()
-            .map(|(m, _)| m.name.clone())
-            .filter(|n| Some(n) != a.as_ref())
+            .map(|(m, _)| (m.name.clone(), m.sha256.clone()))
+            .filter(|(n, _)| Some(n) != a.as_ref())
             .collect();
-        others.dedup();
+        others.dedup_by(|x, y| x.0 == y.0);
         (
             d.id,
             a,
@@ -189,6 +190,7 @@ pub fn ComparePanel(s: ClipState) -> impl IntoView {
         ));
     };
     let a_label = a_name.clone().unwrap_or_else(|| "none".into());
+    let models = crate::supervision::model_list();
     let picker = {
         let current = model_b.get_untracked();
         view! {
@@ -196,9 +198,16 @@ pub fn ComparePanel(s: ClipState) -> impl IntoView {
                 <span>"Compare with model B"</span>
                 <select data-testid="compare-model-b" on:change=choose>
                     <option value="" selected=current.is_none()>"— none —"</option>
-                    {others.into_iter().map(|m| {
+                    {others.into_iter().map(|(m, sha)| {
                         let sel = current.as_deref() == Some(m.as_str());
-                        view! { <option value=m.clone() selected=sel>{m.clone()}</option> }
+                        let label = {
+                            let m = m.clone();
+                            move || models.with(|l| match crate::supervision::of_model(l, &sha) {
+                                Some(s) => crate::supervision::option_label(&m, &s),
+                                None => m.clone(),
+                            })
+                        };
+                        view! { <option value=m.clone() selected=sel>{label}</option> }
                     }).collect_view()}
                 </select>
             </label>

@@ -570,21 +570,37 @@ fn OutOfFrame(s: ClipState) -> impl IntoView {
     }
 }
 
-/// Model × operator of the numbers shown; another one reloads the clip.
+/// Model × operator of the numbers shown; another one reloads the clip. Each model says what
+/// it was trained with beside its name (issue 28), from the server's model list.
 #[component]
 fn ModelPicker(s: ClipState) -> impl IntoView {
-    let options: Vec<(String, String, String)> = s.detail.with_value(|d| {
+    let models = crate::supervision::model_list();
+    let options: Vec<(String, String, String, String)> = s.detail.with_value(|d| {
         d.available
             .iter()
             .map(|(m, op)| {
                 (
                     format!("{}|{}", m.name, op.as_str()),
                     m.name.clone(),
+                    m.sha256.clone(),
                     op.as_str().to_owned(),
                 )
             })
             .collect()
     });
+    let shown_sha = s.detail.with_value(|d| {
+        d.results
+            .as_ref()
+            .map(|r| r.provenance.model.sha256.clone())
+            .unwrap_or_default()
+    });
+    // "name — simulator-supervised", once the list is in; the bare name until then.
+    let named = move |name: &str, sha: &str| {
+        models.with(|list| match crate::supervision::of_model(list, sha) {
+            Some(supervision) => crate::supervision::option_label(name, &supervision),
+            None => name.to_owned(),
+        })
+    };
     let current = s.detail.with_value(|d| {
         d.results
             .as_ref()
@@ -598,7 +614,17 @@ fn ModelPicker(s: ClipState) -> impl IntoView {
             .unwrap_or_default()
     });
     if options.len() <= 1 {
-        let label = current.replace('|', " · ");
+        let (name, op) = current
+            .split_once('|')
+            .map(|(m, op)| (m.to_owned(), op.to_owned()))
+            .unwrap_or_default();
+        let label = move || {
+            if name.is_empty() {
+                String::new()
+            } else {
+                format!("{} · {op}", named(&name, &shown_sha))
+            }
+        };
         return view! { <span class="meta" data-testid="model">{label}</span> }.into_any();
     }
     view! {
@@ -609,9 +635,9 @@ fn ModelPicker(s: ClipState) -> impl IntoView {
                 route::navigate(&format!("{}?{}", route::location().path.get_untracked(), route::encode_query(&pairs)));
             }
         }>
-            {options.into_iter().map(|(v, m, op)| {
+            {options.into_iter().map(|(v, m, sha, op)| {
                 let sel = v == current;
-                view! { <option value=v selected=sel>{format!("{m} · {op}")}</option> }
+                view! { <option value=v selected=sel>{move || format!("{} · {op}", named(&m, &sha))}</option> }
             }).collect_view()}
         </select>
     }

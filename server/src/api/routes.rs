@@ -154,6 +154,7 @@ pub async fn models(
                     .filter_map(|(_, op)| Operator::parse(op))
                     .collect(),
                 summary,
+                supervision: causeway_core::supervision::Supervision::from_card(&m.card),
             }
         })
         .collect();

@@ -27,6 +27,7 @@ use std::path::Path;
 use anyhow::Context as _;
 use causeway_core::api::{LabelCause, LabelState};
 use causeway_core::metrics::{self, FlagRule, Metrics};
+use causeway_core::supervision::Supervision;
 pub use causeway_core::table::{MethodKind, MethodRow, Table, TrackingSection};
 use causeway_core::tracking_metrics::{TrackingOptions, TrackingTally};
 use causeway_core::{Clip, ClipId, ImageSize, Operator, Scenario, Split, WindowRef, WindowResult};
@@ -291,6 +292,14 @@ pub async fn evaluate_with(
             .unwrap_or(DEFAULT_WINDOW_LEN),
     };
 
+    // Each learned row names what its model was trained with, read from its registered card
+    // (issue 28): a model stored without a card is "supervision not recorded", never guessed.
+    let supervision_of: HashMap<String, Supervision> = db::runs::list_models(pool)
+        .await?
+        .into_iter()
+        .map(|m| (m.sha256, Supervision::from_card(&m.card)))
+        .collect();
+    let supervision = |sha: &str| supervision_of.get(sha).cloned().unwrap_or_default();
     let mut methods = Vec::new();
     let mut attention_done: Vec<String> = Vec::new();
     // A retrained model keeps its name but not its sha256: when one name has results from
@@ -342,6 +351,7 @@ pub async fn evaluate_with(
                 operator: None,
                 flag_rule: "names its most attended object where its model says stop".to_owned(),
                 fitted_threshold: None,
+                supervision: supervision(&method.model_sha256),
                 scenarios: scored(&clips, &results, window_len, FlagRule::Predicted),
             });
         } else {
@@ -365,6 +375,7 @@ pub async fn evaluate_with(
                     t = options.threshold
                 ),
                 fitted_threshold: None,
+                supervision: supervision(&method.model_sha256),
                 scenarios: scored(
                     &clips,
                     &results,
@@ -437,6 +448,7 @@ pub async fn evaluate_with(
             operator: None,
             flag_rule,
             fitted_threshold,
+            supervision: Supervision::Rule,
             scenarios: scored(&clips, &results, window_len, FlagRule::Predicted),
         });
     }
@@ -705,6 +717,7 @@ async fn ego_motion_row(
             operator: None,
             flag_rule,
             fitted_threshold: Some(f64::from(threshold)),
+            supervision: Supervision::Rule,
             scenarios: scored(
                 clips,
                 &results,

@@ -7,7 +7,10 @@
 //! its clip-bootstrap 95 % interval, `55.0 [41.2–68.9]` (cells are at least two spaces apart,
 //! so a line splits into its cells on double spaces); `clips` is the number of clips behind the line. `coverage` is
 //! the share of samples where the method named an object (the rest are abstentions, which Acc
-//! still ranks by the method's fallback scores).
+//! still ranks by the method's fallback scores). A learned method's name carries its
+//! supervision in short ("(simulator-supervised)", "(weakly supervised)"; issue 28) wherever it
+//! is printed, and a block under the table says each one in full: a number is read beside what
+//! its model was taught with. The JSON keeps `method` as it was and adds `supervision`.
 
 use causeway_core::metrics::Metrics;
 
@@ -60,14 +63,43 @@ pub fn cells(table: &Table) -> Vec<Vec<String>> {
             let Some(m) = method.scenarios.get(scenario) else {
                 continue;
             };
-            // An oracle-state baseline is marked where it is named, so nobody reads it as a peer.
-            let name = if method.oracle_state {
-                format!("{} (oracle state)", method.method)
-            } else {
-                method.method.clone()
-            };
-            lines.push(line(scenario.as_str(), &name, m));
+            lines.push(line(scenario.as_str(), &display_name(method), m));
         }
+    }
+    lines
+}
+
+/// A method as the tables name it: an oracle-state baseline is marked, so nobody reads it as a
+/// peer; a learned method says what it was trained with, so nobody reads a simulator-supervised
+/// number as the paper's weakly supervised setting.
+pub fn display_name(method: &super::MethodRow) -> String {
+    if method.oracle_state {
+        format!("{} (oracle state)", method.method)
+    } else if is_learned(method) {
+        format!("{} ({})", method.method, method.supervision.short())
+    } else {
+        method.method.clone()
+    }
+}
+
+/// A row of a trained model (intervention or attention), as opposed to a rule baseline.
+fn is_learned(method: &super::MethodRow) -> bool {
+    method.kind != super::MethodKind::Baseline
+}
+
+/// What each learned method was trained with, in full, one line each; then the rules.
+fn supervision_lines(table: &Table) -> Vec<String> {
+    let mut lines: Vec<String> = table
+        .methods
+        .iter()
+        .filter(|m| is_learned(m))
+        .map(|m| format!("{}: {}", m.method, m.supervision))
+        .collect();
+    if table.methods.iter().any(|m| !is_learned(m)) {
+        lines.push(format!(
+            "the other rows: {}",
+            causeway_core::supervision::Supervision::Rule
+        ));
     }
     lines
 }
@@ -104,7 +136,7 @@ pub fn go_stop_cells(table: &Table) -> Option<Vec<Vec<String>>> {
         return None;
     }
     let mut header = vec!["scenario".to_owned()];
-    header.extend(methods.iter().map(|m| m.method.clone()));
+    header.extend(methods.iter().map(|m| display_name(m)));
     let mut lines = vec![header];
     for scenario in &table.scenarios {
         let mut line = vec![scenario.as_str().to_owned()];
@@ -158,6 +190,15 @@ pub fn text(table: &Table) -> String {
     if let Some(lines) = go_stop_cells(table) {
         out.push_str("\ngo/stop accuracy, % (the ego-motion rule reads the frames only)\n");
         out.push_str(&aligned(&lines, 1));
+    }
+    let trained = supervision_lines(table);
+    if !trained.is_empty() {
+        out.push_str(
+            "\nwhat each method was trained with (its supervision; docs/model-contract.md):\n",
+        );
+        for line in trained {
+            out.push_str(&format!("  {line}\n"));
+        }
     }
     let rules = flag_rules(table);
     if !rules.is_empty() {
@@ -258,7 +299,7 @@ pub fn comparison_cells(tables: &[Table]) -> Vec<Vec<String>> {
         let mut line = vec![
             table.dataset.clone(),
             source,
-            method.map_or_else(|| "—".to_owned(), |m| m.method.clone()),
+            method.map_or_else(|| "—".to_owned(), display_name),
         ];
         for s in Scenario::BENCHMARK {
             let m = method.and_then(|m| m.scenarios.get(&s));
@@ -355,6 +396,15 @@ pub fn markdown(table: &Table) -> String {
     if let Some(lines) = go_stop_cells(table) {
         out.push_str("\ngo/stop accuracy, % (the ego-motion rule reads the frames only)\n\n");
         out.push_str(&markdown_lines(&lines, 1));
+    }
+    let trained = supervision_lines(table);
+    if !trained.is_empty() {
+        out.push_str(
+            "\nWhat each method was trained with (its supervision; docs/model-contract.md):\n\n",
+        );
+        for line in trained {
+            out.push_str(&format!("- {line}\n"));
+        }
     }
     let rules = flag_rules(table);
     if !rules.is_empty() {

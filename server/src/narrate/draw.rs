@@ -247,14 +247,22 @@ impl<'a> Painter<'a> {
         );
         text::draw(pm, &self.fonts.bold, 14.0, 10.0, 20.0, WHITE, &left);
         let right = match shot.step {
-            Some((k, n)) => format!("judged frame · step {k} / {n} · {}", self.model_line),
+            Some((k, n)) => format!("judged · step {k} / {n} · {}", self.model_line),
             None => format!("playing · {}", self.model_line),
         };
-        let rw = text::width(&self.fonts.regular, 13.0, &right);
+        // The model line names the model, its supervision and the operator, all of which must
+        // stay readable: a smaller size when it would run into the clip's name.
+        let lw = text::width(&self.fonts.bold, 14.0, &left);
+        let size = if lw + text::width(&self.fonts.regular, 13.0, &right) + 30.0 > width {
+            11.0
+        } else {
+            13.0
+        };
+        let rw = text::width(&self.fonts.regular, size, &right);
         text::draw(
             pm,
             &self.fonts.regular,
-            13.0,
+            size,
             width - rw - 10.0,
             20.0,
             [0xdd, 0xdd, 0xdd],

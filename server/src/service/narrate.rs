@@ -22,7 +22,7 @@ use causeway_core::api::ClipDetail;
 use sha2::{Digest as _, Sha256};
 
 use super::{Error, Result, Service, whatif::Payer};
-use crate::db::ClipKey;
+use crate::db::{self, ClipKey};
 use crate::narrate::{self, Format, NarrateError};
 
 /// The export cache's bound in bytes: 256 MiB holds ~100 GIFs or ~500 MP4s of 10 s clips.
@@ -174,9 +174,22 @@ impl Service {
             })?;
             frames.push(path);
         }
+        // The file names what the model was trained with, as every screen does (issue 28).
+        let supervision = db::runs::list_models(self.db().pool())
+            .await?
+            .into_iter()
+            .find(|m| m.sha256 == model_ref.sha256)
+            .map_or(causeway_core::supervision::Supervision::Unknown, |m| {
+                causeway_core::supervision::Supervision::from_card(&m.card)
+            });
         let source = narrate::Source {
             frames,
-            model_line: format!("model {} · {}", model_ref.name, operator.as_str()),
+            model_line: format!(
+                "{} · {} · {}",
+                model_ref.name,
+                supervision.short(),
+                operator.as_str()
+            ),
         };
         let detail_for_render = detail.clone();
         let bytes = tokio::task::spawn_blocking(move || {
