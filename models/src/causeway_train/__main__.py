@@ -74,8 +74,17 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--paper-algorithm", action="store_true",
                    help="with intervention: Algorithm 1 exactly (every eligible go window, no decoys); "
                         "the same as --scheme paper")
-    t.add_argument("--scheme", choices=["paper", "balanced", "matched", "counterfactual"], default=None,
+    t.add_argument("--scheme", choices=["paper", "balanced", "matched", "counterfactual", "reviewed"], default=None,
                    help="training-time intervention scheme (models/README.md); default balanced, the v1 one")
+    rv = t.add_mutually_exclusive_group()
+    rv.add_argument("--reviewed", default=None, metavar="FILE_OR_DIR",
+                    help="--scheme reviewed: the clips whose risk labels count as reviewed, as a clip id list "
+                         "(JSON list, or one id a line) or a reviewed data set directory (causeway export "
+                         "--format dataset)")
+    rv.add_argument("--reviewed-clips", type=int, default=None, metavar="N",
+                    help="--scheme reviewed: N training clips drawn at random count as reviewed (the simulated "
+                         "learning curve; nested across N for one --reviewed-seed)")
+    t.add_argument("--reviewed-seed", type=int, default=0, help="the draw of --reviewed-clips")
     t.add_argument("--device", default=None, help="cpu or cuda (default: cuda when present)")
     t.add_argument("--log-every", type=int, default=20)
     t.add_argument("--threads", type=int, default=None, help="torch CPU threads")
@@ -121,6 +130,8 @@ def main(argv: list[str] | None = None) -> int:
                          class_weights=args.class_weights, intervention=args.intervention,
                          hole_rate=None if args.paper_algorithm or args.scheme == "paper" else args.hole_rate,
                          scheme="paper" if args.paper_algorithm else args.scheme,
+                         reviewed=args.reviewed, reviewed_clips=args.reviewed_clips,
+                         reviewed_seed=args.reviewed_seed,
                          log_every=args.log_every, device=args.device, threads=args.threads,
                          model={k: v for k, v in overrides.items() if v is not None})
         metrics = train(tc, argv=["python -m causeway_train", *argv])

@@ -19,6 +19,7 @@ from tqdm import tqdm
 from .dataset import GO, STOP, Clip, Manifest, Window, clip_windows, load_frames
 from .intervention import (choose_removal, decoy_boxes, erase_box, hole_features, isolated_objects,
                            pool_decoy)
+from .reviewed import ReviewedLabel
 
 SCALE = 1.0 / 255.0
 MEAN = (0.485, 0.456, 0.406)
@@ -36,7 +37,7 @@ def cache_frames(clips: list[Clip], width: int, height: int, manifest: Manifest,
     return [load_frames(c, width, height, manifest) for c in tqdm(clips, desc=desc, unit="clip", leave=False)]
 
 
-SCHEMES = ("paper", "balanced", "matched", "counterfactual")
+SCHEMES = ("paper", "balanced", "matched", "counterfactual", "reviewed")
 CELLS = (6, 6, 6)  # `matched` calibration bins: centre x, centre y, log area
 CELLS_TOTAL = CELLS[0] * CELLS[1] * CELLS[2]
 CALIBRATION_DRAWS = 4
@@ -85,11 +86,19 @@ class WindowSet(TorchDataset):
       from a window of either label, and train with the record's behaviour at the window's
       last frame (remove the cause of a stop: go; remove a bystander: still stop); the other
       half, and windows without such a record, get a pool decoy and keep their label.
+    - `reviewed` (supervised by reviewers' risk labels; `reviewed.py`): a clip in `reviewed`
+      (clip id -> `ReviewedLabel`) is drawn as `counterfactual` draws it, but its removal sets
+      and targets are the reviewer's statements (`ReviewedLabel.statements`: at a stop window
+      inside the labelled window, removing the risk object(s) => go, another object => stop;
+      in a go window, any removal => go), never the simulator's records. Every other clip is
+      drawn exactly as `matched` draws it, with `matched`'s calibration computed over those
+      clips' windows only; with no reviewed clip the scheme is `matched`, draw for draw.
     """
 
     def __init__(self, clips: list[Clip], frames: list[np.ndarray], manifest: Manifest, t: int,
                  width: int, height: int, intervention: bool = False, seed: int = 0,
-                 hole_rate: float | None = None, scheme: str | None = None, removal_share: float = 1.0):
+                 hole_rate: float | None = None, scheme: str | None = None, removal_share: float = 1.0,
+                 reviewed: dict[str, ReviewedLabel] | None = None):
         self.clips, self.frames, self.t = clips, frames, t
         self.width, self.height = width, height
         self.scale = np.array(
@@ -109,9 +118,14 @@ class WindowSet(TorchDataset):
         self.keep = {GO: 1.0, STOP: 1.0}
         self.accept = {GO: np.ones(CELLS_TOTAL), STOP: np.ones(CELLS_TOTAL)}
         self.removal_share = removal_share
-        if intervention and scheme in ("matched", "counterfactual"):
+        if scheme == "reviewed" and reviewed is None:
+            raise ValueError("scheme 'reviewed' needs the reviewed labels (clip id -> ReviewedLabel)")
+        if scheme != "reviewed" and reviewed:
+            raise ValueError(f"reviewed labels are read only by scheme 'reviewed', not {scheme!r}")
+        self.reviewed: dict[str, ReviewedLabel] = reviewed or {}
+        if intervention and scheme in ("matched", "counterfactual", "reviewed"):
             self.pool = removal_pool(self)
-        if intervention and scheme == "matched":
+        if intervention and scheme in ("matched", "reviewed"):
             self.calibrate()
 
     def __len__(self) -> int:
@@ -147,19 +161,32 @@ class WindowSet(TorchDataset):
             if k is not None:
                 return HolePlan([k], None, w.label)
             return HolePlan([], decoy_boxes(boxes, self.width, self.height, rng), w.label)
-        if self.scheme == "matched":
-            # Accepted with the label's calibrated probability (`calibrate`).
-            plan = self.raw_matched(i, rng)
-            cell = self.hole_cell(plan, boxes)
-            if cell is None or rng.random() >= self.keep[w.label] * self.accept[w.label][cell]:
-                return none
-            return plan
-        # counterfactual
-        records = self.removal_records(w)
+        if self.scheme == "reviewed":
+            reviewed = self.reviewed.get(self.clips[w.clip].id)
+            if reviewed is None:
+                return self.matched_plan(i, rng, none)
+            records = reviewed.statements(w)  # the reviewer's word, not the simulator's records
+        elif self.scheme == "matched":
+            return self.matched_plan(i, rng, none)
+        else:  # counterfactual
+            records = self.removal_records(w)
         if records and rng.random() < 0.5:
             removed, label = records[int(rng.integers(0, len(records)))]
             return HolePlan(removed, None, label)
         return HolePlan([], pool_decoy(self.pool, boxes, rng), w.label)
+
+    def matched_plan(self, i: int, rng: np.random.Generator, none: HolePlan) -> HolePlan:
+        """`matched` after the hole event: the raw plan, accepted with the label's calibrated
+        probability (`calibrate`), else `none`."""
+        w = self.windows[i]
+        plan = self.raw_matched(i, rng)
+        cell = self.hole_cell(plan, self.scaled_boxes(w))
+        if cell is None or rng.random() >= self.keep[w.label] * self.accept[w.label][cell]:
+            return none
+        return plan
+
+    def is_reviewed(self, w: Window) -> bool:
+        return self.clips[w.clip].id in self.reviewed
 
     def raw_matched(self, i: int, rng: np.random.Generator) -> HolePlan:
         """`matched` before acceptance: the removal of an isolated object in an eligible go
@@ -191,11 +218,15 @@ class WindowSet(TorchDataset):
         of label l is then accepted with probability min(p_go(c), p_stop(c)) / p_l(c), so both
         labels' accepted holes follow the common part min(p_go, p_stop) of the two
         distributions (and are equally likely: the sum of that min is the same for both). A
-        last factor `keep` evens out the share of windows where no raw hole exists at all."""
+        last factor `keep` evens out the share of windows where no raw hole exists at all.
+        Under `reviewed`, only the windows of unreviewed clips (the ones drawn as `matched`)
+        are counted."""
         counts = {GO: np.zeros(CELLS_TOTAL), STOP: np.zeros(CELLS_TOTAL)}
         tried = {GO: 0, STOP: 0}
         for draw in range(CALIBRATION_DRAWS):
             for i, w in enumerate(self.windows):
+                if self.is_reviewed(w):
+                    continue
                 rng = np.random.default_rng([self.seed, draw, i, 1])  # its own stream, not an epoch's
                 plan = self.raw_matched(i, rng)
                 tried[w.label] += 1

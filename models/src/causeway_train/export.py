@@ -204,6 +204,9 @@ def write_card(model: DrivingModel, files: dict[str, Path], name: str, config: d
         "training": _card_training(config, metrics),
         "trained_with_intervention": (config or {}).get("intervention"),
         "supervision": supervision(config),
+        # How many clips' risk labels supervised it (scheme `reviewed` only; older cards and
+        # other schemes have no such field).
+        **({"reviewed_clips": reviewed_clips(config)} if reviewed_clips(config) is not None else {}),
         # What the graph reads of its four contract inputs; a box-only model takes `frames` and
         # `masks` (the contract's inputs) and ignores them (docs/model-contract.md).
         "inputs_used": (["boxes", "obj_valid"] if cfg.backbone == "none"
@@ -234,7 +237,17 @@ def supervision(config: dict | None) -> str | None:
     training = config.get("training") or {}
     # Runs that name no scheme used the paper's algorithm without a hole rate, else balanced holes.
     scheme = training.get("scheme") or ("paper" if training.get("hole_rate") is None else "balanced")
+    if scheme == "reviewed":
+        return f"reviewer-supervised ({reviewed_clips(config)} reviewed clips)"
     return SUPERVISION.get(scheme)
+
+
+def reviewed_clips(config: dict | None) -> int | None:
+    """The number of clips whose reviewers' risk labels supervised a `reviewed` run (its
+    config.json `reviewed.clips`, written by `train`); None for every other run."""
+    if not config or ((config.get("training") or {}).get("scheme")) != "reviewed":
+        return None
+    return int((config.get("reviewed") or {}).get("clips", 0))
 
 
 def _card_training(config: dict | None, metrics: dict | None) -> dict:

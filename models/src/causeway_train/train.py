@@ -27,6 +27,7 @@ from .batches import WindowSet, cache_frames, collate, normalise
 from .dataset import GO, STOP, read_dataset
 from .evaluate import evaluate, go_stop_accuracy
 from .model import DrivingModel, ModelConfig, logits_of, make_model, parameter_count
+from .reviewed import resolve as resolve_reviewed
 from .variants import variant as find_variant
 
 
@@ -67,6 +68,12 @@ class TrainConfig:
     hole_rate: float | None = 0.5
     # batches.SCHEMES; None: "paper" when hole_rate is None, else "balanced" (the v1 default).
     scheme: str | None = None
+    # scheme "reviewed" (reviewed.py): whose risk labels count as reviewed — a clip id list file
+    # or an exported reviewed data set directory (`reviewed`), or `reviewed_clips` training clips
+    # drawn in the order `reviewed_seed` gives (the simulated learning curve).
+    reviewed: str | None = None
+    reviewed_clips: int | None = None
+    reviewed_seed: int = 0
     log_every: int = 20
     device: str | None = None
     threads: int | None = None  # torch CPU threads (default: torch's, one per core)
@@ -153,19 +160,29 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
     np.random.seed(tc.seed)
     device = pick_device(tc.device)
     out = Path(tc.out)
-    out.mkdir(parents=True, exist_ok=True)
+    if tc.scheme != "reviewed" and (tc.reviewed is not None or tc.reviewed_clips is not None):
+        raise ValueError("--reviewed and --reviewed-clips are read only by --scheme reviewed")
     model, intervention = build_model(tc)
     cfg = model.cfg
     model.to(device)
 
     ds = read_dataset(tc.data, splits=("train", "val"), limit=tc.limit_clips)
     m = ds.manifest
+    reviewed, reviewed_record = None, None
+    if tc.scheme == "reviewed":
+        if not intervention:
+            raise ValueError("--scheme reviewed supervises removals: it needs training with intervention")
+        reviewed, reviewed_record = resolve_reviewed(tc.data, m, ds.clips["train"], tc.reviewed,
+                                                     tc.reviewed_clips, tc.reviewed_seed)
+    # Only now, with the input known good: a bad input leaves no run directory behind.
+    out.mkdir(parents=True, exist_ok=True)
     sets = {}
     for split in ("train", "val"):
         frames = cache_frames(ds.clips[split], cfg.input_width, cfg.input_height, m, f"decode {split}")
         sets[split] = WindowSet(ds.clips[split], frames, m, cfg.frames, cfg.input_width, cfg.input_height,
                                 intervention=(split == "train" and intervention), seed=tc.seed,
-                                hole_rate=tc.hole_rate, scheme=tc.scheme)
+                                hole_rate=tc.hole_rate, scheme=tc.scheme,
+                                reviewed=reviewed)
     train_set, val_set = sets["train"], sets["val"]
     if len(train_set) == 0:
         raise ValueError(f"{tc.data}: no training windows of {cfg.frames} frames")
@@ -195,6 +212,7 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
             "train_windows": len(train_set), "val_windows": len(val_set),
             "train_windows_go_stop": [int(counts[GO]), int(counts[STOP])],
         },
+        **({"reviewed": reviewed_record} if reviewed_record is not None else {}),
         "parameters": parameter_count(model),
         "command": " ".join(argv if argv is not None else sys.argv),
         "device": str(device),
