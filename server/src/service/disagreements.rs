@@ -60,6 +60,30 @@ pub struct SecondReviewer {
     pub own: Option<ReviewLabel>,
 }
 
+/// The one rule of blindness (see the module header), for the clip view's per-clip path
+/// ([`Service::second_reviewer_of`]) and the bulk path every list and table reads through
+/// ([`super::label_view`]): `caller` is the clip's blind second reviewer when the clip is
+/// assigned, someone else labelled it first, it is not adjudicated, and its second label is
+/// absent or the caller's own.
+pub fn blind_second(
+    caller: &str,
+    assigned: bool,
+    first_reviewer: Option<&str>,
+    adjudicated: bool,
+    second: Option<&ReviewLabel>,
+) -> Option<SecondReviewer> {
+    if !assigned || adjudicated || first_reviewer.is_none_or(|first| first == caller) {
+        return None;
+    }
+    match second {
+        None => Some(SecondReviewer { own: None }),
+        Some(own) if own.reviewer == caller => Some(SecondReviewer {
+            own: Some(own.clone()),
+        }),
+        Some(_) => None,
+    }
+}
+
 impl Service {
     /// The share of clips to label twice, with how many clips it chooses.
     pub async fn double_label_settings(&self) -> Result<DoubleLabelSettings> {
@@ -105,26 +129,22 @@ impl Service {
     ) -> Result<Option<SecondReviewer>> {
         let pool = self.db().pool();
         let share = db::adjudication::share(pool).await?.share;
+        // Most clips are not assigned: no further query for them.
         if !is_assigned(dataset, clip, share) {
             return Ok(None);
         }
-        let Some(first) = db::reviews::get_label(pool, dataset, clip).await? else {
-            return Ok(None);
-        };
-        if first.reviewer == caller {
-            return Ok(None);
-        }
-        if !db::adjudication::clip_adjudications(pool, dataset, clip)
+        let first = db::reviews::get_label(pool, dataset, clip).await?;
+        let adjudicated = !db::adjudication::clip_adjudications(pool, dataset, clip)
             .await?
-            .is_empty()
-        {
-            return Ok(None);
-        }
-        match db::adjudication::second_label(pool, dataset, clip).await? {
-            None => Ok(Some(SecondReviewer { own: None })),
-            Some(own) if own.reviewer == caller => Ok(Some(SecondReviewer { own: Some(own) })),
-            Some(_) => Ok(None),
-        }
+            .is_empty();
+        let second = db::adjudication::second_label(pool, dataset, clip).await?;
+        Ok(blind_second(
+            caller,
+            true,
+            first.as_ref().map(|l| l.reviewer.as_str()),
+            adjudicated,
+            second.as_ref(),
+        ))
     }
 
     /// Is `caller` the blind second reviewer of the clip `key`?
@@ -426,11 +446,16 @@ impl Service {
         let mut hidden: HashSet<ClipId> = HashSet::new();
         for loaded in &clips.clips {
             let id = &loaded.clip.id;
-            if is_assigned(&resolved.name, id, settings.share)
-                && labels.get(id).is_some_and(|l| l.reviewer != caller)
-                && !adjudicated.contains(id)
-                && !seconds.contains_key(id)
-            {
+            // Still to label: blind, and no second label of theirs saved yet.
+            let to_label = blind_second(
+                caller,
+                is_assigned(&resolved.name, id, settings.share),
+                labels.get(id).map(|l| l.reviewer.as_str()),
+                adjudicated.contains(id),
+                seconds.get(id),
+            )
+            .is_some_and(|s| s.own.is_none());
+            if to_label {
                 hidden.insert(id.clone());
                 blind_for_you.push(ClipRef {
                     id: loaded.key,

@@ -8,11 +8,11 @@
 //!   diff, the evaluation table, the CSV/JSON export or the narrated GIF. Each of those reads
 //!   the labels through [`LabelView::apply`], so a new reader cannot forget one of the paths.
 //! * **Same rule as the clip view.** A clip is hidden from `caller` exactly when
-//!   [`Service::second_reviewer_of`] says they are its second reviewer (assigned by the share,
-//!   a first label by someone else, not adjudicated, no second label or their own). In its
-//!   place they see their own second label, or none (then the data set's own ground truth, as
-//!   for any unreviewed clip). The rule is evaluated here in bulk (four queries, not four per
-//!   clip); a unit test below holds the bulk rule to the per-clip one.
+//!   [`super::disagreements::blind_second`] says they are its second reviewer (assigned by the
+//!   share, a first label by someone else, not adjudicated, no second label or their own), the
+//!   function the clip view's per-clip path calls too. In its place they see their own second
+//!   label, or none (then the data set's own ground truth, as for any unreviewed clip). Here
+//!   its inputs are read in bulk: four queries, not four per clip.
 //! * **Cheap when nobody is blind.** For every caller who is no clip's second reviewer (every
 //!   viewer, every admin-set share of 0) the view is [`LabelView::truth`], and the cached list
 //!   index and evaluation table are the global ones. A blind reviewer gets their own cache
@@ -25,7 +25,7 @@ use causeway_core::ClipId;
 use causeway_core::api::ReviewLabel;
 use sha2::{Digest, Sha256};
 
-use super::disagreements::is_assigned;
+use super::disagreements::{blind_second, is_assigned};
 use super::{Result, Service};
 use crate::db;
 
@@ -50,19 +50,6 @@ impl LabelView {
     /// Is the clip's first label hidden from this caller?
     pub fn hides(&self, dataset: &str, clip: &ClipId) -> bool {
         self.blind.contains_key(&(dataset.to_owned(), clip.clone()))
-    }
-
-    /// The label the caller sees in place of `stored` for one clip.
-    pub fn label_of<'l>(
-        &'l self,
-        dataset: &str,
-        clip: &ClipId,
-        stored: Option<&'l ReviewLabel>,
-    ) -> Option<&'l ReviewLabel> {
-        match self.blind.get(&(dataset.to_owned(), clip.clone())) {
-            Some(own) => own.as_ref(),
-            None => stored,
-        }
     }
 
     /// Replaces, in a list of stored labels (as [`db::reviews::all_labels`] returns them),
@@ -142,20 +129,14 @@ impl Service {
             .collect();
         let mut blind = BTreeMap::new();
         for (key, first_reviewer) in firsts {
-            if first_reviewer == caller
-                || adjudicated.contains(&key)
-                || !is_assigned(&key.0, &key.1, share)
-            {
-                continue;
-            }
-            match seconds.get(&key) {
-                None => {
-                    blind.insert(key, None);
-                }
-                Some(own) if own.reviewer == caller => {
-                    blind.insert(key, Some(own.clone()));
-                }
-                Some(_) => {}
+            if let Some(second) = blind_second(
+                caller,
+                is_assigned(&key.0, &key.1, share),
+                Some(&first_reviewer),
+                adjudicated.contains(&key),
+                seconds.get(&key),
+            ) {
+                blind.insert(key, second.own);
             }
         }
         Ok(LabelView { blind })
@@ -203,13 +184,39 @@ mod tests {
         assert_eq!(seen[0].2.reviewer, "bea");
         assert_eq!(seen[1].2, stored[2].2);
         assert!(view.hides("d", &id("a")) && !view.hides("d", &id("c")));
-        assert_eq!(view.label_of("d", &id("a"), Some(&stored[0].2)), None);
-        assert_eq!(
-            view.label_of("d", &id("c"), Some(&stored[2].2)),
-            Some(&stored[2].2)
-        );
         // Another data set's filter admits none of the caller's own labels.
         assert!(view.apply(Vec::new(), Some("other")).is_empty());
+    }
+
+    #[test]
+    fn blindness_is_the_one_rule_of_the_module_header() {
+        let own = label("bea", 1, &[2]);
+        let other = label("cy", 1, &[3]);
+        let blind = |assigned, first, adjudicated, second| {
+            blind_second("bea", assigned, first, adjudicated, second).map(|s| s.own)
+        };
+        assert_eq!(blind(true, Some("al"), false, None), Some(None));
+        assert_eq!(
+            blind(true, Some("al"), false, Some(&own)),
+            Some(Some(own.clone()))
+        );
+        assert_eq!(blind(false, Some("al"), false, None), None, "not assigned");
+        assert_eq!(
+            blind(true, None, false, None),
+            None,
+            "nobody labelled it first"
+        );
+        assert_eq!(
+            blind(true, Some("bea"), false, None),
+            None,
+            "the caller is the first"
+        );
+        assert_eq!(blind(true, Some("al"), true, None), None, "adjudicated");
+        assert_eq!(
+            blind(true, Some("al"), false, Some(&other)),
+            None,
+            "another's second"
+        );
     }
 
     #[test]
