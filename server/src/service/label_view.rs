@@ -23,7 +23,6 @@ use std::collections::{BTreeMap, HashMap, HashSet};
 
 use causeway_core::ClipId;
 use causeway_core::api::ReviewLabel;
-use sha2::{Digest, Sha256};
 
 use super::disagreements::{blind_second, is_assigned};
 use super::{Result, Service};
@@ -83,20 +82,17 @@ impl LabelView {
         if self.is_truth() {
             return None;
         }
-        let mut hash = Sha256::new();
+        let mut key = Vec::new();
         for ((d, c), own) in &self.blind {
-            hash.update(d.as_bytes());
-            hash.update([0]);
-            hash.update(c.as_str().as_bytes());
-            hash.update([0]);
-            hash.update(own.as_ref().map_or(0, |l| l.version).to_be_bytes());
+            key.extend_from_slice(d.as_bytes());
+            key.push(0);
+            key.extend_from_slice(c.as_str().as_bytes());
+            key.push(0);
+            key.extend_from_slice(&own.as_ref().map_or(0, |l| l.version).to_be_bytes());
         }
-        Some(
-            hash.finalize()[..12]
-                .iter()
-                .map(|b| format!("{b:02x}"))
-                .collect(),
-        )
+        let mut hex = crate::engine::card::sha256_hex(&key);
+        hex.truncate(24);
+        Some(hex)
     }
 }
 

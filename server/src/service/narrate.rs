@@ -19,7 +19,6 @@ use std::sync::Arc;
 use anyhow::Context as _;
 use causeway_core::Operator;
 use causeway_core::api::ClipDetail;
-use sha2::{Digest as _, Sha256};
 
 use super::{Error, Result, Service, whatif::Payer};
 use crate::db::{self, ClipKey};
@@ -68,10 +67,7 @@ pub struct Export {
 
 fn digest(detail: &ClipDetail) -> Result<String> {
     let json = serde_json::to_vec(detail).context("cannot encode a clip detail")?;
-    Ok(Sha256::digest(&json)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
+    Ok(crate::engine::card::sha256_hex(&json))
 }
 
 /// A file name of safe characters only.
