@@ -362,8 +362,10 @@ pub fn label_clip(
     index: usize,
     scenario: Scenario,
 ) -> anyhow::Result<(Clip, Accepted, u32)> {
-    let (acc, attempts) = simulate_clip(cfg, seed, index, scenario)?;
+    // Derived once here; the derived config has no ranges, so simulate_clip's own
+    // derivation borrows it unchanged.
     let cfg = &*cfg.for_clip(seed, index);
+    let (acc, attempts) = simulate_clip(cfg, seed, index, scenario)?;
     let clip = clip_record(cfg, index, scenario, &acc);
     Ok((clip, acc, attempts))
 }
@@ -376,8 +378,8 @@ pub fn generate_clip(
     scenario: Scenario,
     opts: ClipOptions,
 ) -> anyhow::Result<ClipOutput> {
-    let (clip, acc, attempts) = label_clip(cfg, seed, index, scenario)?;
     let cfg = &*cfg.for_clip(seed, index);
+    let (clip, acc, attempts) = label_clip(cfg, seed, index, scenario)?;
     let timing = Timing::new(cfg);
     let spec = &acc.spec;
     let n = timing.frames;
