@@ -80,12 +80,7 @@ pub fn QueuePage() -> impl IntoView {
     let loc = route::location();
     let queue = RwSignal::new(None::<Result<DisagreementQueue, api::ApiError>>);
     let notice = RwSignal::new(None::<Result<String, String>>);
-    let models = RwSignal::new(Vec::<ModelInfo>::new());
-    spawn_local(async move {
-        if let Ok(list) = api::get::<Vec<ModelInfo>>("/api/models").await {
-            models.set(list);
-        }
-    });
+    let models = crate::supervision::model_list();
     let reload = move || {
         let pairs = loc.pairs_untracked();
         let query: Vec<(String, String)> = ["dataset", "model"]
@@ -157,7 +152,7 @@ fn QueueModelPicker(models: RwSignal<Vec<ModelInfo>>) -> impl IntoView {
                         .map(|m| {
                             let value: String = m.sha256.chars().take(12).collect();
                             let sel = current.as_deref().is_some_and(|c| c == value || c == m.name);
-                            let label = format!("{} · {}", m.name, m.supervision.short());
+                            let label = crate::supervision::option_label(&m.name, &m.supervision);
                             view! { <option value=value selected=sel>{label}</option> }
                         })
                         .collect_view()
