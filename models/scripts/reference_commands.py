@@ -9,7 +9,10 @@ the reproduction cannot drift from what was shipped.
 The card's `training_command` is the `train` command line as it ran (`train.py` records
 `sys.argv`); only its `--data` and `--out` are replaced, by directories under `--work`. The
 simulation step is left out when `--work` already holds the data set (the simulator is
-deterministic, so it would write the same files).
+deterministic, so it would write the same files). A card whose training data came from the
+simulator's benchmark v3 (`training_data.generator` "causeway-sim 0.1.0+v3…") is simulated with
+`--generator v3`. The parity fixture is remade only with `--fixture` (the fixture belongs to the
+default reference model; remaking it from another card would replace it).
 """
 
 from __future__ import annotations
@@ -52,7 +55,25 @@ def training_flags(card: dict, card_path: str) -> list[str]:
     return flags
 
 
-def commands(card: dict, card_path: str, work: Path, causeway: str, python: str, out_dir: str) -> list[list[str]]:
+def generator_flags(data: dict, card_path: str) -> list[str]:
+    """`simulate`'s `--generator` for the card's training data: none for benchmark v2 (the
+    default), `--generator v3` for a v3 data set; any other generator cannot be re-simulated."""
+    recorded = data.get("generator")
+    if recorded is None:
+        return []
+    name, _, version = recorded.partition(" ")
+    if name != "causeway-sim":
+        raise CardError(f"{card_path}: `training_data.generator` {recorded!r} is not the simulator")
+    generation = version.partition("+")[2].partition(".")[0]
+    if generation in ("", "v2"):
+        return []
+    if generation == "v3":
+        return ["--generator", "v3"]
+    raise CardError(f"{card_path}: `training_data.generator` {recorded!r}: unknown benchmark {generation!r}")
+
+
+def commands(card: dict, card_path: str, work: Path, causeway: str, python: str, out_dir: str,
+             fixture: bool = True) -> list[list[str]]:
     data = card.get("training_data") or {}
     if data.get("seed") is None or data.get("clips") is None:
         raise CardError(f"{card_path}: `training_data` lacks the simulator's `seed` or `clips`")
@@ -64,13 +85,14 @@ def commands(card: dict, card_path: str, work: Path, causeway: str, python: str,
     cmds = []
     if not (data_dir / "dataset.json").exists():
         cmds.append([causeway, "simulate", "--out", str(data_dir), "--clips", str(data["clips"]),
-                     "--seed", str(data["seed"])])
+                     "--seed", str(data["seed"]), *generator_flags(data, card_path)])
     cmds += [
         [python, "-m", "causeway_train", "train", "--data", str(data_dir), "--out", str(run_dir), *flags],
         [python, "-m", "causeway_train", "export", "--run", str(run_dir), "--out-dir", out_dir, "--name", name],
-        [python, "models/scripts/make_engine_fixture.py", "--causeway", causeway,
-         "--model", str(Path(out_dir) / f"{name}.onnx")],
     ]
+    if fixture:
+        cmds.append([python, "models/scripts/make_engine_fixture.py", "--causeway", causeway,
+                     "--model", str(Path(out_dir) / f"{name}.onnx")])
     return cmds
 
 
@@ -81,10 +103,13 @@ def main() -> None:
     p.add_argument("--causeway", required=True, help="the causeway binary")
     p.add_argument("--python", default=sys.executable, help="the training stack's python")
     p.add_argument("--out-dir", default="models", help="where the export writes the model (default: models/)")
+    p.add_argument("--no-fixture", action="store_true",
+                   help="do not remake the Rust/PyTorch parity fixture (it belongs to the default reference)")
     a = p.parse_args()
     try:
         card = json.loads(Path(a.card).read_text())
-        for c in commands(card, a.card, Path(a.work), a.causeway, a.python, a.out_dir):
+        for c in commands(card, a.card, Path(a.work), a.causeway, a.python, a.out_dir,
+                          fixture=not a.no_fixture):
             print(shlex.join(c))
     except (OSError, json.JSONDecodeError) as e:
         sys.exit(f"reference_commands: cannot read the card {a.card}: {e}")

@@ -75,3 +75,28 @@ def test_a_card_that_cannot_say_how_its_model_was_made_is_refused_by_name(tmp_pa
     with pytest.raises(reference_commands.CardError) as e:
         reference_commands.commands(card, "some.card.json", tmp_path, "causeway", "python", "models")
     assert "some.card.json" in str(e.value) and names in str(e.value)
+
+
+def test_a_benchmark_v3_card_is_simulated_with_the_v3_generator_and_leaves_the_fixture_alone(tmp_path):
+    card = json.loads((MODELS / "causeway-synth-v3.card.json").read_text())
+    assert card["training_data"]["generator"].startswith("causeway-sim 0.1.0+v3")
+    steps = _by_step(reference_commands.commands(card, "v3.card.json", tmp_path, "causeway", "python", "models",
+                                                 fixture=False))
+    assert list(steps) == ["simulate", "train", "export"]
+    assert _flag(steps["simulate"], "--generator") == "v3"
+    assert _flag(steps["export"], "--name") == card["name"] == "causeway-synth-v3"
+    # The v2 reference's benchmark is the simulator's default: no --generator.
+    v2 = json.loads(SHIPPED_CARD.read_text())
+    assert "--generator" not in _by_step(reference_commands.commands(v2, "v2", tmp_path, "c", "p", "m"))["simulate"]
+
+
+@pytest.mark.parametrize("generator, names", [
+    ("elsewhere 1.0", "is not the simulator"),
+    ("causeway-sim 0.1.0+v9", "unknown benchmark 'v9'"),
+])
+def test_a_training_set_the_simulator_cannot_remake_is_refused_by_name(tmp_path, generator, names):
+    card = json.loads(SHIPPED_CARD.read_text())
+    card["training_data"] = {**card["training_data"], "generator": generator}
+    with pytest.raises(reference_commands.CardError) as e:
+        reference_commands.commands(card, "some.card.json", tmp_path, "causeway", "python", "models")
+    assert "some.card.json" in str(e.value) and names in str(e.value)

@@ -34,9 +34,11 @@ pub fn default_db() -> PathBuf {
     causeway_home().join("causeway.db")
 }
 
-/// The embedded default data set's directory: `$CAUSEWAY_HOME/default-dataset`.
+/// The embedded default data set's directory: `$CAUSEWAY_HOME/default-dataset-v3` (benchmark v3,
+/// issue 24). Benchmark v2's, `default-dataset`, is left where an earlier demo made it: its clips
+/// are other clips, and its reviewers' labels stay with it in the database.
 pub fn default_dataset_dir() -> PathBuf {
-    causeway_home().join("default-dataset")
+    causeway_home().join("default-dataset-v3")
 }
 
 /// The reference model: `models/causeway-synth-v2.onnx` found from the current directory

@@ -25,6 +25,7 @@ fn simulate(root: &Path, clips: usize, seed: u64) {
             preview: false,
             detections: false,
             progress: false,
+            test_only: false,
         },
     )
     .expect("simulate");

@@ -39,6 +39,7 @@ fn a_stopping_clip(root: &Path) -> causeway_core::Clip {
             preview: false,
             detections: false,
             progress: false,
+            test_only: false,
         },
     )
     .expect("simulate");

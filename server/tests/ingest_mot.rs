@@ -290,6 +290,7 @@ fn a_simulated_clip_survives_export_and_import() {
             preview: false,
             detections: false,
             progress: false,
+            test_only: false,
         },
     )
     .expect("simulate");

@@ -47,6 +47,7 @@ fn fixture() -> &'static Fixture {
                 preview: false,
                 detections: false,
                 progress: false,
+                test_only: false,
             },
         )
         .expect("simulate");

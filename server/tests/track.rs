@@ -27,6 +27,7 @@ fn simulated() -> &'static Path {
                 preview: false,
                 detections: true,
                 progress: false,
+                test_only: false,
             },
         )
         .expect("simulate");

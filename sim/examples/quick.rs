@@ -20,6 +20,7 @@ fn main() -> anyhow::Result<()> {
         preview,
         detections: true,
         progress: false,
+        test_only: false,
     };
     let summary = causeway_sim::generate(
         std::path::Path::new(out),

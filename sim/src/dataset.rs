@@ -31,6 +31,10 @@ pub struct GenerateOptions {
     pub detections: bool,
     /// Show a progress bar on stderr (it hides itself when stderr is not a terminal).
     pub progress: bool,
+    /// Put every clip in the `test` split: a set made only to be tested on, such as the sealed
+    /// final test (`models/README.md`). Nothing trains on it, so holding clips back for train and
+    /// val would only widen its intervals. The frames do not depend on it.
+    pub test_only: bool,
 }
 
 /// What [`generate`] did.
@@ -269,12 +273,38 @@ pub fn generator_version_of(generation: crate::config::Generation) -> String {
     }
 }
 
+/// A simulated data set's name: `causeway-sim-seed7` under benchmark v2 (as it always was),
+/// `causeway-sim-v3-seed7` under v3. The two benchmarks of one seed are different clips, so they
+/// need different names to sit in one database (a data set is found by its name, and importing
+/// other content under a taken name is refused, to keep the reviewers' labels on it).
+pub fn dataset_name(seed: u64, generation: crate::config::Generation) -> String {
+    match generation {
+        crate::config::Generation::V2 => format!("causeway-sim-seed{seed}"),
+        crate::config::Generation::V3 => format!("causeway-sim-v3-seed{seed}"),
+    }
+}
+
+/// The same clips with every one of them in `test` (for [`GenerateOptions::test_only`]).
+pub fn all_in_test(splits: Splits) -> Splits {
+    let mut test: Vec<_> = splits
+        .train
+        .into_iter()
+        .chain(splits.val)
+        .chain(splits.test)
+        .collect();
+    test.sort();
+    Splits {
+        test,
+        ..Splits::default()
+    }
+}
+
 /// The manifest of a data set whose clip `i` has scenario `scenarios[i]`.
 pub fn manifest(seed: u64, config: &SimConfig, scenarios: &[Scenario]) -> DatasetManifest {
     DatasetManifest {
         format: FORMAT_NAME.to_string(),
         version: FORMAT_VERSION,
-        name: format!("causeway-sim-seed{seed}"),
+        name: dataset_name(seed, config.generation),
         fps: config.clip.fps,
         image: ImageSize {
             width: config.camera.width,
@@ -364,7 +394,10 @@ pub fn generate(
         summary.stops.add(w.stats);
         *summary.per_scenario.entry(*s).or_default() += 1;
     }
-    let manifest = manifest(seed, config, &scenarios);
+    let mut manifest = manifest(seed, config, &scenarios);
+    if opts.test_only {
+        manifest.splits = all_in_test(manifest.splits);
+    }
     causeway_core::io::write_manifest(out, &manifest)
         .with_context(|| format!("{}: cannot write manifest", out.display()))?;
     summary.seconds = started.elapsed().as_secs_f64();

@@ -76,6 +76,57 @@ fn every_split_holds_every_scenario() {
     );
 }
 
+/// `--test-only` (the sealed final test) changes the manifest's splits and nothing else: the
+/// same clips, every one in `test`, and every other file byte for byte what a standard set has.
+#[test]
+fn a_test_only_set_is_the_standard_set_with_every_clip_in_test() {
+    let cfg = common::small_config();
+    let (standard, test_only) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    for (dir, test_only) in [(&standard, false), (&test_only, true)] {
+        let opts = GenerateOptions {
+            test_only,
+            ..Default::default()
+        };
+        generate(dir.path(), 21, 5, &cfg, opts).expect("generates");
+        let report = causeway_core::validate::validate_dataset(dir.path());
+        assert!(report.is_ok(), "{:#?}", report.problems);
+    }
+    let read = |dir: &tempfile::TempDir| {
+        causeway_core::io::read_manifest(dir.path()).expect("manifest readable")
+    };
+    let (a, b) = (read(&standard), read(&test_only));
+    assert!(!a.splits.train.is_empty() && !a.splits.val.is_empty());
+    assert!(b.splits.train.is_empty() && b.splits.val.is_empty());
+    let mut all: Vec<_> = [a.splits.train, a.splits.val, a.splits.test.clone()].concat();
+    all.sort();
+    assert_eq!(b.splits.test, all);
+    assert_ne!(
+        a.splits.test, all,
+        "the standard set holds clips back from test"
+    );
+
+    let files = |dir: &tempfile::TempDir| -> Vec<(std::path::PathBuf, Vec<u8>)> {
+        let mut out = Vec::new();
+        let mut stack = vec![dir.path().to_path_buf()];
+        while let Some(d) = stack.pop() {
+            for entry in std::fs::read_dir(&d).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    stack.push(path);
+                } else if path.file_name() != Some(std::ffi::OsStr::new("dataset.json")) {
+                    let bytes = std::fs::read(&path).unwrap();
+                    out.push((path.strip_prefix(dir.path()).unwrap().to_path_buf(), bytes));
+                }
+            }
+        }
+        out.sort();
+        out
+    };
+    let (fa, fb) = (files(&standard), files(&test_only));
+    assert!(fa.len() > 21, "clips and frames were written");
+    assert!(fa == fb, "a clip file differs between the two sets");
+}
+
 #[test]
 fn a_non_empty_output_directory_is_refused() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -90,4 +141,19 @@ fn a_non_empty_output_directory_is_refused() {
     .expect_err("refused");
     assert!(format!("{err:#}").contains("not empty"), "{err:#}");
     assert!(dir.path().join("keep.txt").exists(), "nothing was deleted");
+}
+
+/// The two benchmarks of one seed are other clips, so they are named apart: both can be
+/// imported into one database (a data set is found by name, and other content under a taken
+/// name is refused). Benchmark v2 keeps the name it always had.
+#[test]
+fn benchmark_v2_and_v3_of_one_seed_have_different_names() {
+    use causeway_sim::Generation;
+    let mut config = causeway_sim::SimConfig::default();
+    let scenarios = causeway_sim::dataset::assign_scenarios(14, 7, &config);
+    let v2 = causeway_sim::dataset::manifest(7, &config, &scenarios);
+    config.generation = Generation::V3;
+    let v3 = causeway_sim::dataset::manifest(7, &config, &scenarios);
+    assert_eq!(v2.name, "causeway-sim-seed7");
+    assert_eq!(v3.name, "causeway-sim-v3-seed7");
 }

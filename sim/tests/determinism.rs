@@ -29,6 +29,7 @@ fn two_runs_on_different_thread_counts_give_byte_identical_datasets() {
         preview: true,
         detections: true,
         progress: false,
+        test_only: false,
     };
     // One thread generates the clips in index order; three interleave them.
     generate_on(1, a.path(), 8, 42, opts);

@@ -31,7 +31,7 @@ pub struct Args {
     /// The model's monolithic graph or its card (default: models/causeway-synth-v2.onnx).
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// A data set directory (default: $CAUSEWAY_HOME/default-dataset).
+    /// A data set directory (default: $CAUSEWAY_HOME/default-dataset-v3).
     #[arg(long)]
     pub dataset: Option<PathBuf>,
     /// How many clips (test split first, then val, then train).
@@ -528,6 +528,7 @@ fn ingest_speed(args: &Args) -> anyhow::Result<()> {
             preview: false,
             detections: false,
             progress: false,
+            test_only: false,
         },
     )?;
     let (frames, speeds) = joined_frames(&sim)?;

@@ -34,7 +34,7 @@ pub struct Args {
     /// The database [default: $CAUSEWAY_HOME/causeway.db].
     #[arg(long)]
     pub db: Option<PathBuf>,
-    /// Where the default benchmark is simulated [default: $CAUSEWAY_HOME/default-dataset].
+    /// Where the default benchmark is simulated [default: $CAUSEWAY_HOME/default-dataset-v3].
     #[arg(long)]
     pub dataset: Option<PathBuf>,
     /// Clips in the default benchmark.
@@ -84,9 +84,43 @@ fn unshown_clips(manifest: &causeway_core::DatasetManifest) -> Vec<causeway_core
 /// removed, why, and how to get it back.
 pub const FRAMES_REMOVED: &str = crate::paths::FRAMES_REMOVED;
 
-/// The benchmark the reference model was trained on (`models/README.md`).
+/// The benchmark the demo's reference model was trained on (`models/README.md`): benchmark v3
+/// (issue 24), the scenes where a box's place does not give the cause away, seed 7, 700 clips.
 pub const DEFAULT_CLIPS: usize = 700;
 pub const DEFAULT_SEED: u64 = 7;
+
+/// The default benchmark's simulator config: today's defaults, drawn as benchmark v3.
+pub fn benchmark_config() -> causeway_sim::SimConfig {
+    causeway_sim::SimConfig {
+        generation: causeway_sim::Generation::V3,
+        ..causeway_sim::SimConfig::default()
+    }
+}
+
+/// The models trained on the default benchmark, with the operators the demo runs them under:
+/// the reference (`causeway-synth-v3`, the operators asked for) and the box-only learned model
+/// a sceptic tries first (`causeway-synth-v3-boxes`, list removal). Both read
+/// `models/` beside the shipped v2 reference. The v2 models were trained on benchmark v2, whose
+/// box geometry gives the cause away; scoring them here would mix a distribution shift into
+/// every comparison, so the demo leaves them to `causeway infer --model`.
+pub fn benchmark_models(operators: &[Operator]) -> Vec<(PathBuf, Vec<Operator>)> {
+    let beside = paths::default_model();
+    vec![
+        (
+            beside.with_file_name(BENCHMARK_REFERENCE),
+            operators.to_vec(),
+        ),
+        (
+            beside.with_file_name(BENCHMARK_BOXES),
+            vec![Operator::ConvMask],
+        ),
+    ]
+}
+
+/// The default benchmark's reference model, in `models/`.
+pub const BENCHMARK_REFERENCE: &str = "causeway-synth-v3.onnx";
+/// The box-only learned model trained on the default benchmark, in `models/`.
+pub const BENCHMARK_BOXES: &str = "causeway-synth-v3-boxes.onnx";
 
 /// The demo's steps, in order, for the `[k/n]` headers.
 const STEPS: usize = 5;
@@ -176,7 +210,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             detections: false,
             print_config: false,
             bench: false,
-            generator: None,
+            generator: Some(causeway_sim::Generation::V3),
+            test_only: false,
         })?;
     }
     simulate.done();
@@ -196,14 +231,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     import.done();
 
-    let runs: Vec<(PathBuf, Vec<Operator>)> =
-        std::iter::once((paths::default_model(), args.operators.clone()))
-            .chain(
-                super::serve::shipped_baselines()
-                    .into_iter()
-                    .map(|(path, operator)| (path, vec![operator])),
-            )
-            .collect();
+    let runs = benchmark_models(&args.operators);
     let models: Vec<PathBuf> = runs.iter().map(|(path, _)| path.clone()).collect();
     let passes: usize = runs.iter().map(|(_, operators)| operators.len()).sum();
     let infer = step(
@@ -248,6 +276,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         split: Split::Test,
         threshold: causeway_core::metrics::DEFAULT_THRESHOLD,
         window: None,
+        fit_on: None,
         json: false,
         markdown: Some(markdown.clone()),
     })
@@ -426,10 +455,10 @@ pub fn restore_frames(dir: &Path) -> anyhow::Result<()> {
     let generator = manifest.generator.as_ref().context(
         "the data set was not made by the simulator, so its frames cannot be rendered again",
     )?;
-    let config = causeway_sim::SimConfig::default();
+    let config = benchmark_config();
     anyhow::ensure!(
         generator.config == config.to_json(),
-        "{} was simulated with another config than today's default, so its frames cannot be rendered again; simulate it afresh",
+        "{} was simulated with another config than the default benchmark's, so its frames cannot be rendered again; simulate it afresh",
         dir.display()
     );
     let clips = manifest.splits.all().count();
@@ -492,14 +521,16 @@ pub fn restore_frames(dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Why the data set in `dir` is not what `causeway simulate --clips CLIPS --seed SEED` with the
-/// default config would write today, or `None` when it is (or cannot be read: import reports that).
+/// Why the data set in `dir` is not what `causeway simulate --generator v3 --clips CLIPS --seed
+/// SEED` with the default config would write today, or `None` when it is (or cannot be read:
+/// import reports that).
 fn stale_benchmark(dir: &std::path::Path, clips: usize, seed: u64) -> Option<String> {
     let manifest = causeway_core::io::read_manifest(dir).ok()?;
     let Some(generator) = &manifest.generator else {
         return Some("it was not made by the simulator".into());
     };
-    let version = causeway_sim::dataset::generator_version();
+    let config = benchmark_config();
+    let version = causeway_sim::dataset::generator_version_of(config.generation);
     let made = manifest.splits.all().count();
     if generator.name != "causeway-sim" || generator.version != version {
         Some(format!(
@@ -511,8 +542,8 @@ fn stale_benchmark(dir: &std::path::Path, clips: usize, seed: u64) -> Option<Str
             "{made} clips of seed {}, the default is {clips} of seed {seed}",
             generator.seed
         ))
-    } else if generator.config != causeway_sim::SimConfig::default().to_json() {
-        Some("its simulator config differs from today's default".into())
+    } else if generator.config != config.to_json() {
+        Some("its simulator config differs from the default benchmark's".into())
     } else {
         None
     }
@@ -554,7 +585,7 @@ mod tests {
             &dir,
             CLIPS,
             DEFAULT_SEED,
-            &SimConfig::default(),
+            &benchmark_config(),
             causeway_sim::GenerateOptions::default(),
         )
         .expect("simulate");
@@ -654,17 +685,54 @@ mod tests {
     #[test]
     fn the_default_benchmark_is_not_reported_stale_and_any_other_is_with_the_reason() {
         let dir = tempfile::tempdir().expect("tempdir");
-        write(dir.path(), 7, &SimConfig::default(), 10);
+        write(dir.path(), 7, &benchmark_config(), 10);
         assert_eq!(stale_benchmark(dir.path(), 10, 7), None);
 
         let reason = stale_benchmark(dir.path(), 700, 7).expect("fewer clips is stale");
         assert!(reason.contains("10 clips of seed 7"), "{reason}");
         assert!(stale_benchmark(dir.path(), 10, 8).is_some());
 
-        let mut config = SimConfig::default();
+        let mut config = benchmark_config();
         config.clip.fps += 1.0;
         write(dir.path(), 7, &config, 10);
         let reason = stale_benchmark(dir.path(), 10, 7).expect("another config is stale");
         assert!(reason.contains("config"), "{reason}");
+
+        // A default data set made before the default became benchmark v3 (issue 24) is kept,
+        // with its labels, and said to be another benchmark.
+        write(dir.path(), 7, &SimConfig::default(), 10);
+        let reason = stale_benchmark(dir.path(), 10, 7).expect("benchmark v2 is stale");
+        assert!(
+            reason.contains("0.1.0+v2") && reason.contains("0.1.0+v3"),
+            "{reason}"
+        );
+    }
+
+    /// The demo scores the models trained on its benchmark, and both are shipped.
+    #[test]
+    fn the_demo_runs_the_models_trained_on_the_default_benchmark() {
+        let runs = benchmark_models(&[Operator::ConvMask, Operator::RgbMask]);
+        let names: Vec<String> = runs
+            .iter()
+            .map(|(path, _)| path.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, [BENCHMARK_REFERENCE, BENCHMARK_BOXES]);
+        assert_eq!(runs[0].1, [Operator::ConvMask, Operator::RgbMask]);
+        assert_eq!(runs[1].1, [Operator::ConvMask]);
+        for (path, _) in &runs {
+            let card = crate::engine::card::card_path_for(path);
+            let card: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&card).expect("a shipped card"))
+                    .expect("card JSON");
+            let trained_on = card["training_data"]["generator"].as_str().unwrap_or("");
+            assert!(
+                trained_on.starts_with("causeway-sim 0.1.0+v3")
+                    && card["training_data"]["seed"] == DEFAULT_SEED
+                    && card["training_data"]["clips"] == DEFAULT_CLIPS,
+                "{} was not trained on the default benchmark: {}",
+                path.display(),
+                card["training_data"]
+            );
+        }
     }
 }

@@ -35,6 +35,11 @@ pub struct Args {
     /// Window length in frames [default: that of the stored results, else 3].
     #[arg(long)]
     pub window: Option<u32>,
+    /// Fit the rule baselines' and the ego-motion rule's thresholds on this data set's train
+    /// split (by name) [default: the evaluated data set's own]. For a set made only to be tested
+    /// on (`simulate --test-only`), which has none.
+    #[arg(long, value_name = "DATASET")]
+    pub fit_on: Option<String>,
     /// Print the table as JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -72,6 +77,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 split: args.split,
                 threshold: args.threshold,
                 window_len: args.window,
+                fit_on: args.fit_on.clone(),
             };
             match evaluation::evaluate(&db, &options).await {
                 Ok(table) => tables.push(table),

@@ -38,6 +38,10 @@ pub struct Args {
     /// `generation`.
     #[arg(long, value_parser = causeway_sim::Generation::parse)]
     pub generator: Option<causeway_sim::Generation>,
+    /// Put every clip in the test split: a set made only to be tested on (the sealed final
+    /// test, a fresh seed for a report). The clips and frames are the same as without it.
+    #[arg(long)]
+    pub test_only: bool,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -78,6 +82,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         preview: args.preview,
         detections: args.detections,
         progress: std::io::stderr().is_terminal(),
+        test_only: args.test_only,
     };
     let summary = causeway_sim::generate(&out, args.clips, args.seed, &config, opts)
         .with_context(|| format!("simulate into {}", out.display()))?;

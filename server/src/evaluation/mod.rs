@@ -134,6 +134,11 @@ pub struct Options {
     pub threshold: f32,
     /// Window length; `None` = the stored results' (or 3, the paper's T, without any).
     pub window_len: Option<u32>,
+    /// Fit the rule baselines' and the ego-motion rule's thresholds on this data set's train
+    /// split (its stored ground truth) instead of the evaluated data set's own: for a set made
+    /// only to be tested on (`simulate --test-only`, the sealed final test), which has no train
+    /// split, so every method is fitted on the data the learned models were trained on.
+    pub fit_on: Option<String>,
 }
 
 impl Default for Options {
@@ -145,6 +150,7 @@ impl Default for Options {
             split: Split::Test,
             threshold: metrics::DEFAULT_THRESHOLD,
             window_len: None,
+            fit_on: None,
         }
     }
 }
@@ -252,24 +258,53 @@ pub async fn evaluate_with(
         db::enum_text(&options.split)?
     );
     // The train split, where the rule baselines' thresholds are fitted (never on the split
-    // they are judged on, unless that is the train split itself: then the note says so).
-    let train = if options.split == Split::Train {
+    // they are judged on, unless that is the train split itself: then the note says so), of
+    // this data set or of `fit_on`'s.
+    let fit_dataset = match &options.fit_on {
+        Some(name) => {
+            let fit = db::datasets::resolve(pool, Some(name))
+                .await
+                .with_context(|| format!("--fit-on {name:?}"))?;
+            anyhow::ensure!(
+                fit.id != dataset.id,
+                "--fit-on {name:?} is the data set being evaluated (leave it out to fit on its own train split)"
+            );
+            fit
+        }
+        None => dataset.clone(),
+    };
+    let fitted_elsewhere = fit_dataset.id != dataset.id;
+    let train = if options.split == Split::Train && !fitted_elsewhere {
         clips.clone()
     } else {
         let mut train = Vec::new();
-        for summary in db::clips::list(pool, Some(dataset.id), Some(Split::Train)).await? {
+        for summary in db::clips::list(pool, Some(fit_dataset.id), Some(Split::Train)).await? {
             let loaded = db::clips::load_clip(pool, summary.key)
                 .await?
                 .with_context(|| format!("clip {} vanished while evaluating", summary.id))?;
             let mut clip = loaded.clip;
-            if let Some(label) = overrides.get(&clip.id) {
+            // Reviewers' labels are the evaluated data set's, keyed by clip id; another data
+            // set's clips share those ids, so they keep their own ground truth.
+            if !fitted_elsewhere && let Some(label) = overrides.get(&clip.id) {
                 apply_label(&mut clip, label);
             }
             if clip.is_labelled() {
                 train.push(clip);
             }
         }
+        if fitted_elsewhere {
+            anyhow::ensure!(
+                !train.is_empty(),
+                "--fit-on {:?} has no labelled clips in its train split",
+                fit_dataset.name
+            );
+        }
         train
+    };
+    let train_split = if fitted_elsewhere {
+        format!("the train split of data set {:?}", fit_dataset.name)
+    } else {
+        "the train split".to_owned()
     };
 
     let mut stored = db::results::stored_methods(pool, dataset.id).await?;
@@ -403,7 +438,7 @@ pub async fn evaluate_with(
     }
     let skip_oracle = tracked || stateless;
     let image = dataset.manifest.image;
-    let in_sample = options.split == Split::Train;
+    let in_sample = options.split == Split::Train && !fitted_elsewhere;
     let mut fitted: Vec<String> = Vec::new();
     for baseline in BASELINES
         .iter()
@@ -427,7 +462,7 @@ pub async fn evaluate_with(
                         fitted.push(format!("{} {threshold:.3}", baseline.name));
                         (
                             format!(
-                                "names its top box when its score is above {threshold:.3} (fitted on the train split, {} windows)",
+                                "names its top box when its score is above {threshold:.3} (fitted on {train_split}, {} windows)",
                                 pairs.len()
                             ),
                             Some(threshold),
@@ -454,7 +489,7 @@ pub async fn evaluate_with(
     }
     if !fitted.is_empty() {
         notes.push(format!(
-            "box rules name their top box above a score threshold fitted on the train split{}: {}",
+            "box rules name their top box above a score threshold fitted on {train_split}{}: {}",
             if in_sample {
                 " (the split evaluated here: in-sample)"
             } else {
@@ -463,7 +498,7 @@ pub async fn evaluate_with(
             fitted.join(", ")
         ));
     }
-    match ego_motion_row(db, &dataset, &clips, &train, window_len).await {
+    match ego_motion_row(db, &dataset, &clips, &fit_dataset, &train, window_len).await {
         Ok((row, note)) => {
             notes.push(note);
             methods.push(row);
@@ -639,31 +674,50 @@ async fn ego_motion_row(
     db: &Db,
     dataset: &db::datasets::DatasetRow,
     clips: &[Clip],
+    fit_dataset: &db::datasets::DatasetRow,
     train: &[Clip],
     window_len: u32,
 ) -> anyhow::Result<(MethodRow, String)> {
     anyhow::ensure!(
         !train.is_empty(),
-        "no labelled train split to fit its threshold on"
+        "no labelled train split to fit its threshold on (a set made only to be tested on: \
+         `evaluate --fit-on` names the data set to fit on)"
     );
     let sample = ego_motion::fit_sample(train);
-    // One read (and at most one write) of the store for both sets of clips.
-    let mut wanted: Vec<&Clip> = sample.clone();
+    let elsewhere = fit_dataset.id != dataset.id;
+    // One read (and at most one write) of the store for both sets of clips when they are of
+    // one data set; two when the threshold is fitted on another (their clip ids overlap).
+    let mut wanted: Vec<&Clip> = if elsewhere {
+        Vec::new()
+    } else {
+        sample.clone()
+    };
     wanted.extend(
         clips
             .iter()
-            .filter(|c| !sample.iter().any(|s| s.id == c.id)),
+            .filter(|c| elsewhere || !sample.iter().any(|s| s.id == c.id)),
     );
     let profiles = motion_profiles(db, dataset, &wanted).await?;
+    let fit_profiles = if elsewhere {
+        motion_profiles(db, fit_dataset, &sample).await?
+    } else {
+        HashMap::new()
+    };
     let profile_of = |clip: &Clip| {
         profiles
             .get(&clip.id)
             .cloned()
             .with_context(|| format!("no motion profile of clip {}", clip.id))
     };
+    let fit_profile_of = |clip: &Clip| {
+        if elsewhere { &fit_profiles } else { &profiles }
+            .get(&clip.id)
+            .cloned()
+            .with_context(|| format!("no motion profile of train clip {}", clip.id))
+    };
     let mut pairs = Vec::new();
     for clip in &sample {
-        let profile = profile_of(clip)?;
+        let profile = fit_profile_of(clip)?;
         for w in metrics::windows(clip, window_len) {
             let behaviour = clip
                 .frames
@@ -689,11 +743,16 @@ async fn ego_motion_row(
             ego_motion::go_stop(clip, w, ego_motion::window_motion(&profile, w), threshold)
         }));
     }
+    let split = if elsewhere {
+        format!("the train split of data set {:?}", fit_dataset.name)
+    } else {
+        "the train split".to_owned()
+    };
     let fitted_on = if sample.len() == train.len() {
-        format!("the train split, {} windows", pairs.len())
+        format!("{split}, {} windows", pairs.len())
     } else {
         format!(
-            "{} of the train split's {} clips, {} windows",
+            "{} of {split}'s {} clips, {} windows",
             sample.len(),
             train.len(),
             pairs.len()
