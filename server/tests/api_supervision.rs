@@ -54,6 +54,39 @@ async fn the_model_list_names_the_reference_as_simulator_supervised_and_the_pixe
     );
 }
 
+/// The v2 and v3 models of one seed were trained on different clips under a similar name: the
+/// model list says which benchmark each one was trained on.
+#[tokio::test]
+async fn the_model_list_says_which_benchmark_each_model_was_trained_on() {
+    let store = Store::new();
+    let v3 = shipped("causeway-synth-v3.onnx");
+    let v2 = shipped("causeway-synth-v2.onnx");
+    let server = Server::start(&store, &["--model", &v3, "--model", &v2]);
+    let s = server.local_session().await;
+    let models = server.get_json(&s, "/api/models").await;
+    let summary = |name: &str| -> String {
+        models
+            .as_array()
+            .expect("a list")
+            .iter()
+            .find(|m| m["name"] == name)
+            .unwrap_or_else(|| panic!("no {name} in {models}"))["summary"]
+            .as_str()
+            .expect("a summary")
+            .to_owned()
+    };
+    assert!(
+        summary("causeway-synth-v3").ends_with("(benchmark v3)"),
+        "{}",
+        summary("causeway-synth-v3")
+    );
+    assert!(
+        summary("causeway-synth-v2").ends_with("(benchmark v2)"),
+        "{}",
+        summary("causeway-synth-v2")
+    );
+}
+
 #[tokio::test]
 async fn the_openapi_document_describes_supervision_as_words() {
     let store = Store::new();

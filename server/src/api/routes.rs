@@ -94,6 +94,18 @@ pub async fn datasets(
     Ok(Json(out))
 }
 
+/// The benchmark a card's `training_data.generator` names, when the simulator drew it:
+/// `causeway-sim 0.1.0+v3.r2` → `v3`, `causeway-sim 0.1.0+v2` → `v2`; `None` for anything else.
+fn simulator_benchmark(generator: &str) -> Option<&str> {
+    let version = generator.strip_prefix("causeway-sim ")?;
+    let (_, build) = version.split_once('+')?;
+    let benchmark = build.split('.').next()?;
+    (benchmark.len() > 1
+        && benchmark.starts_with('v')
+        && benchmark[1..].chars().all(|c| c.is_ascii_digit()))
+    .then_some(benchmark)
+}
+
 #[utoipa::path(get, path = "/api/models", tag = "catalogue",
     responses((status = 200, description = "the registered models, served ones first", body = Vec<ModelInfo>)))]
 pub async fn models(
@@ -128,12 +140,22 @@ pub async fn models(
                 if let Some(t) = t {
                     parts.push(format!("{t}-frame windows"));
                 }
-                if let Some(d) = c
-                    .get("training_data")
+                let training_data = c.get("training_data");
+                if let Some(d) = training_data
                     .and_then(|t| t.get("name"))
                     .and_then(|d| d.as_str())
                 {
-                    parts.push(format!("trained on {d}"));
+                    // The simulator's two benchmarks of one seed are other clips: say which.
+                    match training_data
+                        .and_then(|t| t.get("generator"))
+                        .and_then(|g| g.as_str())
+                        .and_then(simulator_benchmark)
+                    {
+                        Some(benchmark) => {
+                            parts.push(format!("trained on {d} (benchmark {benchmark})"))
+                        }
+                        None => parts.push(format!("trained on {d}")),
+                    }
                 }
                 parts.join(", ")
             };
@@ -530,5 +552,25 @@ pub async fn remove_user(
         Ok(StatusCode::NO_CONTENT)
     } else {
         Err(ApiError::NotFound(format!("no user called {name:?}")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::simulator_benchmark;
+
+    #[test]
+    fn a_cards_simulator_benchmark_is_read_from_its_generator() {
+        assert_eq!(simulator_benchmark("causeway-sim 0.1.0+v3.r2"), Some("v3"));
+        assert_eq!(simulator_benchmark("causeway-sim 0.1.0+v3"), Some("v3"));
+        assert_eq!(simulator_benchmark("causeway-sim 0.1.0+v2"), Some("v2"));
+        for other in [
+            "causeway-sim 0.1.0",
+            "bdd100k 1.0+v2",
+            "causeway-sim 0.1.0+vx",
+            "",
+        ] {
+            assert_eq!(simulator_benchmark(other), None, "{other:?}");
+        }
     }
 }
