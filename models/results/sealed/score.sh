@@ -8,7 +8,8 @@
 # ego-motion rule fit their thresholds on its train split (`evaluate --fit-on`), as the learned
 # models were fitted on it; the sealed set, all in `test`, has no train split.
 # Needs the release binary (cargo build --release -p causeway) and ORT_DYLIB_PATH
-# (scripts/setup ort-path). Writes models/results/sealed/sealed-<date>.{md,json} and .log.
+# (scripts/setup ort-path). Writes models/results/sealed/sealed-<date>[-TAG].{md,json}, TAG from
+# the environment (a later scoring in the same database names what it added).
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 work="${1:?WORK directory}"
@@ -17,7 +18,7 @@ shift 2
 [ "$#" -gt 0 ] || { echo "score.sh: name the models to score" >&2; exit 1; }
 causeway="${CARGO_TARGET_DIR:-target}/release/causeway"
 out=models/results/sealed
-stamp=$(date -u +%Y-%m-%d)
+stamp=$(date -u +%Y-%m-%d)${TAG:+-$TAG}
 echo "binary: $(sha256sum "$causeway" | cut -c1-64)"
 data="$work/sealed-v3-seed518207"
 db="$work/sealed.db"
