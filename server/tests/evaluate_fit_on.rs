@@ -59,13 +59,13 @@ fn a_test_only_set_is_scored_with_thresholds_fitted_on_the_training_set() {
     let home = tempfile::tempdir().expect("temp home");
     let (dev, sealed) = (home.path().join("dev"), home.path().join("sealed"));
     let db = home.path().join("causeway.db");
-    let db = db.to_str().unwrap();
+    let db = db.to_str().expect("a UTF-8 path");
     run_ok(
         home.path(),
         &[
             "simulate",
             "--out",
-            dev.to_str().unwrap(),
+            dev.to_str().expect("a UTF-8 path"),
             "--clips",
             "14",
             "--seed",
@@ -77,7 +77,7 @@ fn a_test_only_set_is_scored_with_thresholds_fitted_on_the_training_set() {
         &[
             "simulate",
             "--out",
-            sealed.to_str().unwrap(),
+            sealed.to_str().expect("a UTF-8 path"),
             "--clips",
             "14",
             "--seed",
@@ -86,7 +86,10 @@ fn a_test_only_set_is_scored_with_thresholds_fitted_on_the_training_set() {
         ],
     );
     for dir in [&dev, &sealed] {
-        run_ok(home.path(), &["import", dir.to_str().unwrap(), "--db", db]);
+        run_ok(
+            home.path(),
+            &["import", dir.to_str().expect("a UTF-8 path"), "--db", db],
+        );
     }
     let (dev_name, sealed_name) = ("causeway-sim-seed3", "causeway-sim-seed4");
 
@@ -99,9 +102,9 @@ fn a_test_only_set_is_scored_with_thresholds_fitted_on_the_training_set() {
     assert_eq!(
         alone["clips"]
             .as_object()
-            .unwrap()
+            .expect("clips per scenario")
             .values()
-            .map(|n| n.as_u64().unwrap())
+            .filter_map(Value::as_u64)
             .sum::<u64>(),
         14,
         "every clip of a --test-only set is in the test split"
@@ -109,7 +112,7 @@ fn a_test_only_set_is_scored_with_thresholds_fitted_on_the_training_set() {
     assert!(
         !alone["methods"]
             .as_array()
-            .unwrap()
+            .expect("methods")
             .iter()
             .any(|m| m["method"] == EGO_MOTION),
         "{alone}"

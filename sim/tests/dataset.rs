@@ -81,7 +81,10 @@ fn every_split_holds_every_scenario() {
 #[test]
 fn a_test_only_set_is_the_standard_set_with_every_clip_in_test() {
     let cfg = common::small_config();
-    let (standard, test_only) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let (standard, test_only) = (
+        tempfile::tempdir().expect("temp dir"),
+        tempfile::tempdir().expect("temp dir"),
+    );
     for (dir, test_only) in [(&standard, false), (&test_only, true)] {
         let opts = GenerateOptions {
             test_only,
@@ -109,13 +112,18 @@ fn a_test_only_set_is_the_standard_set_with_every_clip_in_test() {
         let mut out = Vec::new();
         let mut stack = vec![dir.path().to_path_buf()];
         while let Some(d) = stack.pop() {
-            for entry in std::fs::read_dir(&d).unwrap() {
-                let path = entry.unwrap().path();
+            for entry in std::fs::read_dir(&d).expect("read a directory") {
+                let path = entry.expect("a directory entry").path();
                 if path.is_dir() {
                     stack.push(path);
                 } else if path.file_name() != Some(std::ffi::OsStr::new("dataset.json")) {
-                    let bytes = std::fs::read(&path).unwrap();
-                    out.push((path.strip_prefix(dir.path()).unwrap().to_path_buf(), bytes));
+                    let bytes = std::fs::read(&path).expect("read a file");
+                    out.push((
+                        path.strip_prefix(dir.path())
+                            .expect("under the set")
+                            .to_path_buf(),
+                        bytes,
+                    ));
                 }
             }
         }

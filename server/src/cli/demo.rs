@@ -714,7 +714,12 @@ mod tests {
         let runs = benchmark_models(&[Operator::ConvMask, Operator::RgbMask]);
         let names: Vec<String> = runs
             .iter()
-            .map(|(path, _)| path.file_name().unwrap().to_string_lossy().into_owned())
+            .map(|(path, _)| {
+                path.file_name()
+                    .expect("a file name")
+                    .to_string_lossy()
+                    .into_owned()
+            })
             .collect();
         assert_eq!(names, [BENCHMARK_REFERENCE, BENCHMARK_BOXES]);
         assert_eq!(runs[0].1, [Operator::ConvMask, Operator::RgbMask]);
