@@ -258,9 +258,11 @@ mod tests {
                 continue;
             };
             let expected = match name {
-                "causeway-synth-v2" | "causeway-synth-v2-attention" | "causeway-synth-v2-boxes" => {
-                    Supervision::Simulator { detail: None }
-                }
+                "causeway-synth-v2"
+                | "causeway-synth-v2-attention"
+                | "causeway-synth-v2-boxes"
+                | "causeway-synth-v3"
+                | "causeway-synth-v3-boxes" => Supervision::Simulator { detail: None },
                 "causeway-synth-v2-pixel" => Supervision::Weak {
                     detail: Some("no intervention".into()),
                 },
@@ -275,7 +277,7 @@ mod tests {
             );
             seen.push(name.to_owned());
         }
-        assert_eq!(seen.len(), 5, "{seen:?}");
+        assert_eq!(seen.len(), 7, "{seen:?}");
     }
 
     #[test]
