@@ -72,7 +72,7 @@ fn a_version_3_store_keeps_every_row_reference_and_cascade_through_migration_4()
             .fetch_one(db.pool())
             .await
             .expect("migration bookkeeping");
-        assert!(applied >= 5, "migrated to {applied}");
+        assert!(applied >= 11, "migrated to {applied}");
         for (table, rows) in [
             ("clips", 1),
             ("frames", 3),
@@ -95,6 +95,19 @@ fn a_version_3_store_keeps_every_row_reference_and_cascade_through_migration_4()
             .await
             .expect("pragma");
         assert_eq!(fk_on, 1, "foreign keys are back on");
+        // Version 11: frames is an ordinary rowid table (large rows do not belong in a WITHOUT
+        // ROWID table's B-tree), still keyed by (clip, frame_index).
+        let frames_sql: String = sqlx::query_scalar(
+            "SELECT sql FROM sqlite_master WHERE type = 'table' AND name = 'frames'",
+        )
+        .fetch_one(db.pool())
+        .await
+        .expect("the frames table");
+        assert!(!frames_sql.contains("WITHOUT ROWID"), "{frames_sql}");
+        assert!(
+            frames_sql.contains("PRIMARY KEY (clip, frame_index)"),
+            "{frames_sql}"
+        );
 
         let loaded = db::clips::load_clip(db.pool(), ClipKey(7))
             .await
