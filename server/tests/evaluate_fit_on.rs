@@ -7,21 +7,10 @@ mod import_fixtures;
 
 use std::path::Path;
 
-use import_fixtures::{causeway, stderr, stdout};
+use import_fixtures::{causeway, run_ok, stderr};
 use serde_json::Value;
 
 use causeway::evaluation::EGO_MOTION;
-
-fn run_ok(home: &Path, args: &[&str]) -> String {
-    let out = causeway(home, args);
-    assert!(
-        out.status.success(),
-        "causeway {args:?} failed:\n{}\n{}",
-        stdout(&out),
-        stderr(&out)
-    );
-    stdout(&out)
-}
 
 fn table(home: &Path, args: &[&str]) -> Value {
     serde_json::from_str(&run_ok(home, args)).expect("evaluate --json prints JSON")

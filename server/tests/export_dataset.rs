@@ -13,7 +13,7 @@ use causeway::db::{self, Db};
 use causeway_core::api::{LabelCause, LabelState};
 use causeway_core::{Behaviour, Cause, ClipId, FrameRange, Scenario, Split, TrackId, io};
 use causeway_sim::{GenerateOptions, SimConfig};
-use import_fixtures::{causeway, stderr, stdout};
+use import_fixtures::{causeway, run_ok, stderr};
 
 fn simulate(root: &Path, clips: usize, seed: u64) {
     causeway_sim::generate(
@@ -54,17 +54,6 @@ fn strip_to_footage(root: &Path, name: &str) {
         io::write_clip(root, &clip).expect("write a clip");
     }
     io::write_manifest(root, &manifest).expect("write the manifest");
-}
-
-fn run_ok(home: &Path, args: &[&str]) -> String {
-    let out = causeway(home, args);
-    assert!(
-        out.status.success(),
-        "causeway {args:?} failed:\n{}\n{}",
-        stdout(&out),
-        stderr(&out)
-    );
-    stdout(&out)
 }
 
 async fn label(db: &Db, dataset: &str, clip: &ClipId, state: LabelState) {

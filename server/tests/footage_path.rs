@@ -10,23 +10,12 @@ mod api_support;
 use std::path::Path;
 use std::process::Command;
 
-use api_support::import_fixtures::{causeway, stderr, stdout};
+use api_support::import_fixtures::run_ok;
 use api_support::*;
 use causeway_core::{Behaviour, Cause, io};
 use causeway_sim::{GenerateOptions, SimConfig};
 use reqwest::Method;
 use serde_json::{Value, json};
-
-fn run_ok(home: &Path, args: &[&str]) -> String {
-    let out = causeway(home, args);
-    assert!(
-        out.status.success(),
-        "causeway {args:?} failed:\n{}\n{}",
-        stdout(&out),
-        stderr(&out)
-    );
-    stdout(&out)
-}
 
 /// A simulated clip whose ego stops (its frames, speeds and own go/stop labels).
 fn a_stopping_clip(root: &Path) -> causeway_core::Clip {

@@ -198,6 +198,18 @@ pub fn causeway(home: &Path, args: &[&str]) -> Output {
         .expect("run the causeway binary")
 }
 
+/// Runs the binary and returns its stdout; a failure fails the test with both streams.
+pub fn run_ok(home: &Path, args: &[&str]) -> String {
+    let out = causeway(home, args);
+    assert!(
+        out.status.success(),
+        "causeway {args:?} failed:\n{}\n{}",
+        stdout(&out),
+        stderr(&out)
+    );
+    stdout(&out)
+}
+
 pub fn stderr(output: &Output) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
 }
