@@ -498,7 +498,17 @@ pub async fn evaluate_with(
             fitted.join(", ")
         ));
     }
-    match ego_motion_row(db, &dataset, &clips, &fit_dataset, &train, window_len).await {
+    match ego_motion_row(
+        db,
+        &dataset,
+        &clips,
+        &fit_dataset,
+        &train_split,
+        &train,
+        window_len,
+    )
+    .await
+    {
         Ok((row, note)) => {
             notes.push(note);
             methods.push(row);
@@ -675,6 +685,8 @@ async fn ego_motion_row(
     dataset: &db::datasets::DatasetRow,
     clips: &[Clip],
     fit_dataset: &db::datasets::DatasetRow,
+    // Where `train` is from, as the notes say it ("the train split [of data set …]").
+    split: &str,
     train: &[Clip],
     window_len: u32,
 ) -> anyhow::Result<(MethodRow, String)> {
@@ -743,11 +755,6 @@ async fn ego_motion_row(
             ego_motion::go_stop(clip, w, ego_motion::window_motion(&profile, w), threshold)
         }));
     }
-    let split = if elsewhere {
-        format!("the train split of data set {:?}", fit_dataset.name)
-    } else {
-        "the train split".to_owned()
-    };
     let fitted_on = if sample.len() == train.len() {
         format!("{split}, {} windows", pairs.len())
     } else {
