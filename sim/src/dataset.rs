@@ -273,6 +273,20 @@ pub fn generator_version_of(generation: crate::config::Generation) -> String {
     }
 }
 
+/// The benchmark a data set's generator names, read back from the `"name version"` a card's
+/// `training_data.generator` records ([`generator_version_of`] writes the version):
+/// `causeway-sim 0.1.0+v3.r2` → `v3`, `causeway-sim 0.1.0+v2` → `v2`; `None` for anything the
+/// simulator did not draw.
+pub fn benchmark_of_generator(generator: &str) -> Option<&str> {
+    let version = generator.strip_prefix("causeway-sim ")?;
+    let (_, build) = version.split_once('+')?;
+    let benchmark = build.split('.').next()?;
+    (benchmark.len() > 1
+        && benchmark.starts_with('v')
+        && benchmark[1..].chars().all(|c| c.is_ascii_digit()))
+    .then_some(benchmark)
+}
+
 /// A simulated data set's name: `causeway-sim-seed7` under benchmark v2 (as it always was),
 /// `causeway-sim-v3-seed7` under v3. The two benchmarks of one seed are different clips, so they
 /// need different names to sit in one database (a data set is found by its name, and importing

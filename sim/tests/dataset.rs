@@ -165,3 +165,28 @@ fn benchmark_v2_and_v3_of_one_seed_have_different_names() {
     assert_eq!(v2.name, "causeway-sim-seed7");
     assert_eq!(v3.name, "causeway-sim-v3-seed7");
 }
+
+/// What a card records as its training data's generator names the benchmark back, for every
+/// generation the simulator draws; anything else names none.
+#[test]
+fn a_generator_string_names_its_benchmark() {
+    use causeway_sim::Generation;
+    use causeway_sim::dataset::{benchmark_of_generator, generator_version_of};
+    for generation in [Generation::V2, Generation::V3] {
+        let recorded = format!("causeway-sim {}", generator_version_of(generation));
+        assert_eq!(
+            benchmark_of_generator(&recorded),
+            Some(generation.as_str()),
+            "{recorded}"
+        );
+    }
+    assert_eq!(benchmark_of_generator("causeway-sim 0.1.0+v3"), Some("v3"));
+    for other in [
+        "causeway-sim 0.1.0",
+        "bdd100k 1.0+v2",
+        "causeway-sim 0.1.0+vx",
+        "",
+    ] {
+        assert_eq!(benchmark_of_generator(other), None, "{other:?}");
+    }
+}

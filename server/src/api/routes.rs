@@ -94,18 +94,6 @@ pub async fn datasets(
     Ok(Json(out))
 }
 
-/// The benchmark a card's `training_data.generator` names, when the simulator drew it:
-/// `causeway-sim 0.1.0+v3.r2` → `v3`, `causeway-sim 0.1.0+v2` → `v2`; `None` for anything else.
-fn simulator_benchmark(generator: &str) -> Option<&str> {
-    let version = generator.strip_prefix("causeway-sim ")?;
-    let (_, build) = version.split_once('+')?;
-    let benchmark = build.split('.').next()?;
-    (benchmark.len() > 1
-        && benchmark.starts_with('v')
-        && benchmark[1..].chars().all(|c| c.is_ascii_digit()))
-    .then_some(benchmark)
-}
-
 #[utoipa::path(get, path = "/api/models", tag = "catalogue",
     responses((status = 200, description = "the registered models, served ones first", body = Vec<ModelInfo>)))]
 pub async fn models(
@@ -149,7 +137,7 @@ pub async fn models(
                     match training_data
                         .and_then(|t| t.get("generator"))
                         .and_then(|g| g.as_str())
-                        .and_then(simulator_benchmark)
+                        .and_then(causeway_sim::dataset::benchmark_of_generator)
                     {
                         Some(benchmark) => {
                             parts.push(format!("trained on {d} (benchmark {benchmark})"))
@@ -552,25 +540,5 @@ pub async fn remove_user(
         Ok(StatusCode::NO_CONTENT)
     } else {
         Err(ApiError::NotFound(format!("no user called {name:?}")))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::simulator_benchmark;
-
-    #[test]
-    fn a_cards_simulator_benchmark_is_read_from_its_generator() {
-        assert_eq!(simulator_benchmark("causeway-sim 0.1.0+v3.r2"), Some("v3"));
-        assert_eq!(simulator_benchmark("causeway-sim 0.1.0+v3"), Some("v3"));
-        assert_eq!(simulator_benchmark("causeway-sim 0.1.0+v2"), Some("v2"));
-        for other in [
-            "causeway-sim 0.1.0",
-            "bdd100k 1.0+v2",
-            "causeway-sim 0.1.0+vx",
-            "",
-        ] {
-            assert_eq!(simulator_benchmark(other), None, "{other:?}");
-        }
     }
 }
