@@ -16,7 +16,8 @@ TINY = dict(input_width=64, input_height=32, width=8, blocks=(1, 1, 1), hidden=1
             fc=(16, 8, 4))
 EXPORTED = ["partial_cnn_object", "partial_cnn_object_attention", "pixel_attention", "partial_cnn_conv", "vanilla_cnn",
             "partial_cnn_object+geometry",  # +geometry: model v2's box geometry in the object branch
-            "partial_cnn_object_feature"]
+            "partial_cnn_object_feature",
+            "partial_cnn_object_hires"]  # model v3's high-resolution object branch: monolithic only
 MODELS_DIR = Path(__file__).resolve().parents[1]
 
 

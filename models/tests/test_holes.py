@@ -7,6 +7,8 @@ Tolerances, fixed before looking at any sampler: hole rate within 0.05 between t
 the two-sample Kolmogorov-Smirnov statistic of last-frame area, centre x and centre y at most
 0.2; the share of holes overlapping a kept box within 0.05."""
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -99,3 +101,57 @@ def test_counterfactual_labels_come_from_the_records(train_frames):
                 assert plan.label == w.label
                 seen["bystander"] += w.label == STOP
     assert seen["cause"] > 0 and seen["bystander"] > 0  # both kinds of stop-window removal occur
+
+
+
+def same_plan(a, b) -> bool:
+    if a.removed != b.removed or a.label != b.label or (a.decoy is None) != (b.decoy is None):
+        return False
+    return a.decoy is None or bool(np.array_equal(a.decoy, b.decoy))
+
+
+def test_remove_all_off_changes_no_draw(train_frames):
+    """`remove_all` 0 draws nothing extra: the shipped counterfactual runs keep every plan; on,
+    it changes some."""
+    clips, frames, manifest = train_frames
+    plain = windows_for(train_frames, "counterfactual", 0.5)
+    off = WindowSet(clips, frames, manifest, 3, 96, 54, intervention=True, seed=0, hole_rate=0.5,
+                    scheme="counterfactual", remove_all=0.0)
+    on = WindowSet(clips, frames, manifest, 3, 96, 54, intervention=True, seed=0, hole_rate=0.5,
+                   scheme="counterfactual", remove_all=0.5)
+    assert all(same_plan(plain.plan(i), off.plan(i)) for i in range(len(plain)))
+    assert not all(same_plan(plain.plan(i), on.plan(i)) for i in range(len(plain)))
+
+
+def test_remove_all_goes_except_at_a_light(train_frames):
+    """Every object removed: go, except in a stop window whose cause is a light (there the ego
+    still stops). The tiny data's stops are for objects; half of them become a light's here."""
+    clips, frames, manifest = train_frames
+    clips = copy.deepcopy(clips)  # the module's fixture is shared
+    by_object = [c for c in clips if c.cause == "object"]
+    lit = {c.id for c in by_object[: len(by_object) // 2]}
+    for c in clips:
+        if c.id in lit:
+            c.cause, c.risk_objects, c.counterfactuals = "traffic_light", [], []
+    ws = WindowSet(clips, frames, manifest, 3, 96, 54, intervention=True, seed=0, hole_rate=1.0,
+                   scheme="counterfactual", remove_all=1.0)
+    seen = {(GO, GO): 0, (STOP, STOP): 0, (STOP, GO): 0}
+    for i, w in enumerate(ws.windows):
+        plan = ws.plan(i)
+        if not w.track_ids:
+            continue
+        assert plan.removed == list(range(len(w.track_ids))), "every object of the window is removed"
+        expected = STOP if (w.label == STOP and ws.clips[w.clip].id in lit) else GO
+        assert plan.label == expected
+        seen[(w.label, plan.label)] += 1
+    assert min(seen.values()) > 0, seen  # go windows, stops at a light, stops for an object
+
+
+def test_remove_all_is_refused_outside_the_counterfactual_scheme(train_frames):
+    clips, frames, manifest = train_frames
+    with pytest.raises(ValueError, match="remove_all.*'matched'"):
+        WindowSet(clips, frames, manifest, 3, 96, 54, intervention=True, seed=0, hole_rate=0.5,
+                  scheme="matched", remove_all=0.5)
+    with pytest.raises(ValueError, match=r"in \[0, 1\]"):
+        WindowSet(clips, frames, manifest, 3, 96, 54, intervention=True, seed=0, hole_rate=0.5,
+                  scheme="counterfactual", remove_all=1.5)

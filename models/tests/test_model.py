@@ -59,7 +59,7 @@ def test_every_variant_runs_forward_and_backward_and_every_parameter_gets_a_grad
         if not no_input and (n >= 2 or not (
                 pname.startswith("decoder.obj") or pname.startswith("decoder.roi")
                 or pname.startswith("decoder.att") or pname.startswith("decoder.geometry")
-                or pname.startswith("object_mlp"))):
+                or pname.startswith("object_mlp") or pname.startswith("encoder.stem"))):
             assert p.grad.abs().sum() > 0, f"{pname} has an all-zero gradient"
 
 
@@ -252,3 +252,45 @@ def test_an_object_branch_on_an_earlier_stage_pools_a_finer_map_and_ships_monoli
         export_graphs(model, tmp_path, "fine", split=True)
     with pytest.raises(ValueError, match="roi_stage"):
         ModelConfig(**{**TINY, "roi_stage": 4})
+
+
+CONV_VARIANTS = sorted(name for name in IMAGE_VARIANTS
+                       if VARIANTS[name].model.get("mask_mode") == "conv" and VARIANTS[name].model.get("backbone") != "vanilla")
+
+
+@pytest.mark.parametrize("name", CONV_VARIANTS)
+def test_a_removed_objects_pixels_never_reach_the_answer(name):
+    """Removal with the convolution mask means what is under the hole cannot matter: any
+    pixels there give the same logits. For the high-resolution object branch this covers both
+    paths (the pooled scene path, where a cell with one masked pixel is masked, and the stem,
+    which sees the masked frame)."""
+    model = tiny_model(name, input_width=64, input_height=32).eval()
+    frames, masks, boxes, valid = inputs(2, 3)
+    other = frames.clone()
+    hole = masks == 0  # [B, T, 1, H, W]
+    other[hole.expand_as(other)] = torch.randn(int(hole.expand_as(other).sum()))
+    with torch.no_grad():
+        a, b = logits_of(model(frames, masks, boxes, valid)), logits_of(model(other, masks, boxes, valid))
+    assert torch.equal(a, b)
+    with torch.no_grad():  # and the test can fail: outside the hole, pixels do matter
+        other[~hole.expand_as(other)] += 1.0
+        assert not torch.equal(a, logits_of(model(other, masks, boxes, valid)))
+
+
+def test_the_high_resolution_branch_reads_pixels_the_pooled_scene_path_averages_away():
+    """A pattern that averages to the same 2x2 means (a checkerboard against flat grey) inside
+    an object's box: the pooled scene path sees no difference, the object stem does."""
+    model = tiny_model("partial_cnn_object_hires", input_width=64, input_height=32).eval()
+    frames, masks, boxes, valid = inputs(1, 1)
+    masks = torch.ones_like(masks)
+    boxes[:] = torch.tensor([16.0, 8.0, 40.0, 24.0])
+    flat, checker = frames.clone(), frames.clone()
+    flat[..., 8:24, 16:40] = 0.0
+    yy, xx = torch.meshgrid(torch.arange(8, 24), torch.arange(16, 40), indexing="ij")
+    checker[..., 8:24, 16:40] = ((yy + xx) % 2 * 2 - 1).to(frames.dtype)
+    assert torch.equal(torch.nn.functional.avg_pool2d(flat.flatten(0, 1), 2),
+                       torch.nn.functional.avg_pool2d(checker.flatten(0, 1), 2))
+    with torch.no_grad():
+        a = logits_of(model(flat, masks, boxes, valid))
+        b = logits_of(model(checker, masks, boxes, valid))
+    assert not torch.allclose(a, b)

@@ -3,10 +3,16 @@ mAcc in the four HDD scenarios with their clip-bootstrap intervals, the plain me
 points, coverage, stop_no_object false alarms, go/stop, and the causal contrast (the mean rise
 of P(go) when the risk object is removed against when another object is).
 
-    python3 models/results/sealed/summary.py models/results/sealed/sealed-2026-12-21.json
+    python3 models/results/sealed/summary.py models/results/sealed/sealed-2026-12-21.json \
+        [--seeds LABEL=METHOD,METHOD,... ...]
+
+`--seeds` adds a mean ± sd row over the named methods (one recipe's training seeds, every seed
+that was trained: none may be left out for looking worse); sd is the sample standard deviation
+(n - 1) of the seeds' point estimates, so it is the seed-to-seed spread, not a clip interval.
 """
 
 import json
+import statistics
 import sys
 
 HDD = ["crossing_vehicle", "crossing_pedestrian", "parked_vehicle", "congestion"]
@@ -21,7 +27,35 @@ def pct(cell, key):
     return f"{100 * v:.1f}" + (f" [{100 * lo:.1f}–{100 * hi:.1f}]" if lo is not None else "")
 
 
-def main(path):
+def seed_row(label, methods, by_name):
+    """One recipe over its seeds: mean ± sd (n - 1) of each seed's point estimates."""
+    missing = [m for m in methods if m not in by_name]
+    if missing:
+        raise SystemExit(f"--seeds {label}: no method {', '.join(missing)} in the table")
+    rows = [by_name[m]["scenarios"] for m in methods]
+
+    def agg(values, scale=100.0, fmt="{:.1f}"):
+        if any(v is None for v in values):
+            return "—"
+        mean = statistics.fmean(values) * scale
+        sd = statistics.stdev(values) * scale if len(values) > 1 else 0.0
+        return f"{fmt.format(mean)} ± {fmt.replace('+', '').format(sd)}"
+
+    macc = [agg([r[s].get("macc") for r in rows]) for s in HDD]
+    mean4 = agg([sum(r[s]["macc"] for s in HDD) / 4 for r in rows])
+    fa = agg([r.get("stop_no_object", {}).get("false_alarm") for r in rows])
+    gs = " / ".join(agg([r[s].get("go_stop_accuracy") for r in rows]) for s in HDD)
+    ratio = "; ".join(
+        f"{SHORT[s]} {agg([r[s]['d_risk'] for r in rows], 1.0, '{:+.3f}')} vs "
+        f"{agg([r[s]['d_nonrisk'] for r in rows], 1.0, '{:+.3f}')}" for s in HDD)
+    sup = {(by_name[m].get("supervision") or {}).get("label", "—")
+           if isinstance(by_name[m].get("supervision"), dict) else by_name[m].get("supervision") or "—"
+           for m in methods}
+    print(f"| **{label}** (mean ± sd, {len(methods)} seeds) | {'; '.join(sorted(sup))} | " + " | ".join(macc)
+          + f" | {mean4} | {fa} | {gs} | {ratio} |")
+
+
+def main(path, seeds=()):
     table = json.load(open(path))
     table = table[0] if isinstance(table, list) else table
     clips = ", ".join(f"{SHORT.get(s, s)} {table['clips'][s]}" for s in HDD)
@@ -45,7 +79,29 @@ def main(path):
         fa = pct(sc.get("stop_no_object", {}), "false_alarm")
         print(f"| {name} | {sup} | " + " | ".join(pct(sc[s], "macc") for s in HDD)
               + f" | {mean} | {fa} | {gs} | {contrast} |")
+    by_name = {m["method"]: m for m in table["methods"]}
+    by_name.update({m["method"].removesuffix(" conv-mask"): m for m in table["methods"]})
+    for label, methods in seeds:
+        seed_row(label, methods, by_name)
+
+
+def parse(argv):
+    path, seeds, rest = None, [], list(argv)
+    while rest:
+        a = rest.pop(0)
+        if a == "--seeds":
+            if not rest or "=" not in rest[0]:
+                raise SystemExit("--seeds takes LABEL=METHOD,METHOD,...")
+            label, _, names = rest.pop(0).partition("=")
+            seeds.append((label, [n for n in names.split(",") if n]))
+        elif path is None:
+            path = a
+        else:
+            raise SystemExit(f"unexpected argument {a!r}")
+    if path is None:
+        raise SystemExit(__doc__)
+    return path, seeds
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    main(*parse(sys.argv[1:]))

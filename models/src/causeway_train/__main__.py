@@ -85,6 +85,9 @@ def parser() -> argparse.ArgumentParser:
                     help="--scheme reviewed: N training clips drawn at random count as reviewed (the simulated "
                          "learning curve; nested across N for one --reviewed-seed)")
     t.add_argument("--reviewed-seed", type=int, default=0, help="the draw of --reviewed-clips")
+    t.add_argument("--remove-all", type=float, default=0.0, metavar="SHARE",
+                   help="--scheme counterfactual: this share of hole events removes every object of the "
+                        "window, trained with go except where a light or sign stopped the ego (0: off)")
     t.add_argument("--device", default=None, help="cpu or cuda (default: cuda when present)")
     t.add_argument("--log-every", type=int, default=20)
     t.add_argument("--threads", type=int, default=None, help="torch CPU threads")
@@ -131,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
                          hole_rate=None if args.paper_algorithm or args.scheme == "paper" else args.hole_rate,
                          scheme="paper" if args.paper_algorithm else args.scheme,
                          reviewed=args.reviewed, reviewed_clips=args.reviewed_clips,
-                         reviewed_seed=args.reviewed_seed,
+                         reviewed_seed=args.reviewed_seed, remove_all=args.remove_all,
                          log_every=args.log_every, device=args.device, threads=args.threads,
                          model={k: v for k, v in overrides.items() if v is not None})
         metrics = train(tc, argv=["python -m causeway_train", *argv])
@@ -147,7 +150,9 @@ def main(argv: list[str] | None = None) -> int:
         # The split pair's contract (ego_feature = mean of feature_map) holds only when the
         # object branch pools the last stage; other models ship the monolithic graph only.
         # A box-only model has no encoder to split off.
+        # The high-resolution object branch reads a second map per frame: monolithic only.
         split = (not args.no_split and model.cfg.aggregation == "mean" and model.cfg.roi_stage == 0
+                 and model.cfg.object_stem == 0 and model.cfg.scene_pool == 1
                  and model.cfg.backbone != "none")
         files = export_graphs(model, Path(args.out_dir), args.name, split=split)
         report = None if args.no_parity else parity(model, files)

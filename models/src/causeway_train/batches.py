@@ -86,6 +86,11 @@ class WindowSet(TorchDataset):
       from a window of either label, and train with the record's behaviour at the window's
       last frame (remove the cause of a stop: go; remove a bystander: still stop); the other
       half, and windows without such a record, get a pool decoy and keep their label.
+      With `remove_all` > 0, that share of the hole events first tries the "remove every object"
+      counterfactual (`remove_all_label`): every object of the window dropped and zeroed,
+      trained with go, except where a traffic light or stop sign made the ego stop — there the
+      ego still stops. It says in one example that at a red light nothing in the object list
+      is the cause, the case where a queued lead vehicle otherwise takes the blame.
     - `reviewed` (supervised by reviewers' risk labels; `reviewed.py`): a clip in `reviewed`
       (clip id -> `ReviewedLabel`) is drawn as `counterfactual` draws it, but its removal sets
       and targets are the reviewer's statements (`ReviewedLabel.statements`: at a stop window
@@ -98,7 +103,7 @@ class WindowSet(TorchDataset):
     def __init__(self, clips: list[Clip], frames: list[np.ndarray], manifest: Manifest, t: int,
                  width: int, height: int, intervention: bool = False, seed: int = 0,
                  hole_rate: float | None = None, scheme: str | None = None, removal_share: float = 1.0,
-                 reviewed: dict[str, ReviewedLabel] | None = None):
+                 reviewed: dict[str, ReviewedLabel] | None = None, remove_all: float = 0.0):
         self.clips, self.frames, self.t = clips, frames, t
         self.width, self.height = width, height
         self.scale = np.array(
@@ -123,6 +128,12 @@ class WindowSet(TorchDataset):
         if scheme != "reviewed" and reviewed:
             raise ValueError(f"reviewed labels are read only by scheme 'reviewed', not {scheme!r}")
         self.reviewed: dict[str, ReviewedLabel] = reviewed or {}
+        if not 0.0 <= remove_all <= 1.0:
+            raise ValueError(f"remove_all is a share of hole events, in [0, 1]; got {remove_all}")
+        if remove_all and scheme != "counterfactual":
+            raise ValueError(f"remove_all (the remove-every-object counterfactual) is read only by scheme "
+                             f"'counterfactual', not {scheme!r}")
+        self.remove_all = remove_all
         if intervention and scheme in ("matched", "counterfactual", "reviewed"):
             self.pool = removal_pool(self)
         if intervention and scheme in ("matched", "reviewed"):
@@ -169,6 +180,11 @@ class WindowSet(TorchDataset):
         elif self.scheme == "matched":
             return self.matched_plan(i, rng, none)
         else:  # counterfactual
+            # No extra draw when remove_all is 0: runs without it keep every draw they had.
+            if self.remove_all and n and rng.random() < self.remove_all:
+                label = self.remove_all_label(w)
+                if label is not None:
+                    return HolePlan(list(range(n)), None, label)
             records = self.removal_records(w)
         if records and rng.random() < 0.5:
             removed, label = records[int(rng.integers(0, len(records)))]
@@ -241,6 +257,26 @@ class WindowSet(TorchDataset):
         made = {k: counts[k].sum() / tried[k] for k in counts}  # share of windows with a raw hole
         low = min(made.values())
         self.keep = {k: low / v for k, v in made.items()}
+
+    def remove_all_label(self, w: Window) -> int | None:
+        """The ego's behaviour at the window's last frame with every object of the window
+        removed, as far as the clip's labels say it (the simulator records single removals and
+        causal groups, not this one): a go window still goes (removing objects frees the road);
+        a stop for a traffic light or a stop sign still stops (the control stays); a stop for
+        an object goes where the record of removing its risk object(s) goes at that frame
+        (removing more objects takes away more constraints). None where the labels do not
+        say (a stop of cause `other`, or a cause whose record still stops there)."""
+        if w.label == GO:
+            return GO
+        clip = self.clips[w.clip]
+        if clip.cause in ("traffic_light", "stop_sign"):
+            return STOP
+        if clip.cause == "object" and clip.risk_objects:
+            cause = set(clip.risk_objects)
+            for cf in clip.counterfactuals:
+                if set(cf.removed) == cause and cf.behaviours[w.end] == GO:
+                    return GO
+        return None
 
     def removal_records(self, w: Window) -> list[tuple[list[int], int]]:
         """(object indices, counterfactual label at the window's last frame) for each

@@ -254,6 +254,8 @@ def _card_training(config: dict | None, metrics: dict | None) -> dict:
     """The budget a card's numbers were bought with: scheme, seed, epochs, wall time, hardware."""
     tc = (config or {}).get("training", {})
     m = metrics or {}
+    # Only where it was on, so the cards of runs without it read as they always did.
+    remove_all = {"remove_all": tc["remove_all"]} if tc.get("remove_all") else {}
     return {
         "scheme": tc.get("scheme"),
         "optimizer": tc.get("optimizer", "adam"),  # runs before the choice existed used Adam
@@ -271,6 +273,7 @@ def _card_training(config: dict | None, metrics: dict | None) -> dict:
         "batch_size": tc.get("batch_size"),
         "device": (config or {}).get("device"),
         "hardware": (config or {}).get("hardware"),
+        **remove_all,
     }
 
 

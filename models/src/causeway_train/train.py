@@ -74,6 +74,9 @@ class TrainConfig:
     reviewed: str | None = None
     reviewed_clips: int | None = None
     reviewed_seed: int = 0
+    # scheme "counterfactual": the share of hole events that first try the "remove every object"
+    # counterfactual (batches.WindowSet.remove_all_label): go, except at a light or sign. 0: off.
+    remove_all: float = 0.0
     log_every: int = 20
     device: str | None = None
     threads: int | None = None  # torch CPU threads (default: torch's, one per core)
@@ -182,7 +185,7 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
         sets[split] = WindowSet(ds.clips[split], frames, m, cfg.frames, cfg.input_width, cfg.input_height,
                                 intervention=(split == "train" and intervention), seed=tc.seed,
                                 hole_rate=tc.hole_rate, scheme=tc.scheme,
-                                reviewed=reviewed)
+                                reviewed=reviewed, remove_all=tc.remove_all)
     train_set, val_set = sets["train"], sets["val"]
     if len(train_set) == 0:
         raise ValueError(f"{tc.data}: no training windows of {cfg.frames} frames")
