@@ -1,4 +1,5 @@
 import hashlib
+import re
 import json
 from pathlib import Path
 
@@ -9,7 +10,8 @@ import pytest
 import torch
 
 from causeway_train.export import example_inputs, export_graphs, parity, write_card
-from causeway_train.model import DrivingModel, ModelConfig
+from causeway_train.hires import make_model_for, model_config
+from causeway_train.model import DrivingModel
 from causeway_train.variants import VARIANTS
 
 TINY = dict(input_width=64, input_height=32, width=8, blocks=(1, 1, 1), hidden=12, roi_size=4, roi_channels=5,
@@ -17,7 +19,7 @@ TINY = dict(input_width=64, input_height=32, width=8, blocks=(1, 1, 1), hidden=1
 EXPORTED = ["partial_cnn_object", "partial_cnn_object_attention", "pixel_attention", "partial_cnn_conv", "vanilla_cnn",
             "partial_cnn_object+geometry",  # +geometry: model v2's box geometry in the object branch
             "partial_cnn_object_feature",
-            "partial_cnn_object_hires"]  # model v3's high-resolution object branch: monolithic only
+            "partial_cnn_object_hires"]  # model v3's high-resolution object branch (hires.py): monolithic only
 MODELS_DIR = Path(__file__).resolve().parents[1]
 
 
@@ -39,7 +41,9 @@ def exported(tmp_path_factory):
         torch.manual_seed(0)
         variant, _, extra = name.partition("+")
         over = {"geometry": 4} if extra == "geometry" else {}
-        model = _trained_like(DrivingModel(ModelConfig(**{**TINY, **VARIANTS[variant].model, **over})))
+        if variant == "partial_cnn_object_hires":
+            over = {"input_width": 64, "input_height": 32}  # the variant's 320x192, at the tiny size
+        model = _trained_like(make_model_for(model_config({**TINY, **VARIANTS[variant].model, **over})))
         split = variant in ("partial_cnn_object", "partial_cnn_object_feature")
         files = export_graphs(model, tmp_path_factory.mktemp(variant + extra), variant + extra, split=split)
         out[name] = (model, files)
@@ -185,3 +189,37 @@ def test_the_shipped_model_matches_its_card_and_the_contract(name):
                                        "ego_features": ego.reshape(2, t, -1), "boxes": feeds["boxes"],
                                        "obj_valid": feeds["obj_valid"]})
             assert np.abs(logits - outs[0]).max() <= 1e-5
+
+
+TRACE = re.compile(r'File "[^"]*/(causeway_train/[a-z_]+\.py)", line (\d+), in \w+\n\s*(.+)')
+
+
+# The v3 graphs (2026-12-21). The v2 ones were exported before later edits moved model.py's
+# lines (issue 24's box-only model among them), so their traces already point elsewhere: a
+# v2 retraining remakes their operators and weights, not their bytes (models/README.md).
+TRACED_AS_TODAY = sorted(p.name for p in MODELS_DIR.glob("causeway-synth-v3*.onnx"))
+
+
+@pytest.mark.parametrize("graph", TRACED_AS_TODAY)
+def test_the_shipped_graphs_stack_traces_still_point_at_the_same_source_lines(graph):
+    """Every shipped graph carries, per operator, the Python stack trace of the code that made
+    it (file, line, source text) in its ONNX metadata; those bytes are part of the sha256 the
+    card records. A line added above a traced one in model.py (or export.py, boxes_only.py)
+    moves it, and `scripts/train-reference` would no longer remake the shipped graphs bit for
+    bit: new model code goes after the traced code or into a module of its own (hires.py)."""
+    model = onnx.load(str(MODELS_DIR / graph), load_external_data=False)
+    src = Path(__file__).resolve().parents[1] / "src"
+    sources: dict[str, list[str]] = {}
+    moved, checked = [], 0
+    for node in model.graph.node:
+        for prop in node.metadata_props:
+            if prop.key != "pkg.torch.onnx.stack_trace":
+                continue
+            for rel, line, text in TRACE.findall(prop.value):
+                lines = sources.setdefault(rel, (src / rel).read_text().splitlines())
+                n = int(line)
+                checked += 1
+                if n > len(lines) or lines[n - 1].strip() != text.strip():
+                    moved.append(f"{rel}:{n} was {text.strip()!r}")
+    assert checked > 0, f"{graph}: no stack trace of causeway_train code in its metadata"
+    assert not moved, f"{graph}: traced source lines moved: {sorted(set(moved))[:5]}"

@@ -3,6 +3,7 @@ import pytest
 import torch
 import torchvision
 
+from causeway_train.hires import make_model_for, model_config
 from causeway_train.model import Backbone, DrivingModel, ModelConfig, load_torchvision_resnet, logits_of, make_model
 from causeway_train.intervention import box_pixels, erase_box
 from causeway_train.variants import VARIANTS
@@ -13,7 +14,7 @@ TINY = dict(input_width=64, input_height=32, width=8, blocks=(1, 1, 1), hidden=1
 
 def tiny_model(name: str, **over) -> DrivingModel:
     torch.manual_seed(0)
-    return make_model(ModelConfig(**{**TINY, **VARIANTS[name].model, **over}))
+    return make_model_for(model_config({**TINY, **VARIANTS[name].model, **over}))
 
 
 def inputs(b: int, n: int, seed: int = 0, t: int = 3, h: int = 32, w: int = 64):
@@ -277,6 +278,7 @@ def test_a_removed_objects_pixels_never_reach_the_answer(name):
         assert not torch.equal(a, logits_of(model(other, masks, boxes, valid)))
 
 
+
 def test_the_high_resolution_branch_reads_pixels_the_pooled_scene_path_averages_away():
     """A pattern that averages to the same 2x2 means (a checkerboard against flat grey) inside
     an object's box: the pooled scene path sees no difference, the object stem does."""
@@ -288,9 +290,19 @@ def test_the_high_resolution_branch_reads_pixels_the_pooled_scene_path_averages_
     flat[..., 8:24, 16:40] = 0.0
     yy, xx = torch.meshgrid(torch.arange(8, 24), torch.arange(16, 40), indexing="ij")
     checker[..., 8:24, 16:40] = ((yy + xx) % 2 * 2 - 1).to(frames.dtype)
-    assert torch.equal(torch.nn.functional.avg_pool2d(flat.flatten(0, 1), 2),
-                       torch.nn.functional.avg_pool2d(checker.flatten(0, 1), 2))
+    pool = torch.nn.functional.avg_pool2d
+    assert torch.equal(pool(flat.flatten(0, 1), 2), pool(checker.flatten(0, 1), 2))
     with torch.no_grad():
         a = logits_of(model(flat, masks, boxes, valid))
         b = logits_of(model(checker, masks, boxes, valid))
     assert not torch.allclose(a, b)
+
+
+def test_a_high_resolution_config_round_trips_and_bad_ones_are_refused():
+    cfg = model_config({**TINY, **VARIANTS["partial_cnn_object_hires"].model})
+    assert cfg.feature_stride == 32 and model_config(cfg.to_dict()) == cfg
+    assert "scene_pool" not in ModelConfig(**TINY).to_dict()  # plain cards read as they did
+    with pytest.raises(ValueError, match="multiple of the pooled backbone's stride 32"):
+        model_config({**VARIANTS["partial_cnn_object_hires"].model, "input_width": 336})
+    with pytest.raises(ValueError, match="mean aggregation"):
+        model_config({**VARIANTS["partial_cnn_object_hires"].model, "aggregation": "attention"})

@@ -4,7 +4,10 @@ points, coverage, stop_no_object false alarms, go/stop, and the causal contrast 
 of P(go) when the risk object is removed against when another object is).
 
     python3 models/results/sealed/summary.py models/results/sealed/sealed-2026-12-21.json \
-        [--seeds LABEL=METHOD,METHOD,... ...]
+        [MORE.json ...] [--seeds LABEL=METHOD,METHOD,... ...]
+
+With several tables (one scoring each, the same sealed set and split), each method is taken from
+the first table that has it, so a later scoring adds rows without repeating the earlier ones.
 
 `--seeds` adds a mean ± sd row over the named methods (one recipe's training seeds, every seed
 that was trained: none may be left out for looking worse); sd is the sample standard deviation
@@ -55,9 +58,30 @@ def seed_row(label, methods, by_name):
           + f" | {mean4} | {fa} | {gs} | {ratio} |")
 
 
-def main(path, seeds=()):
+def load(path):
     table = json.load(open(path))
-    table = table[0] if isinstance(table, list) else table
+    return table[0] if isinstance(table, list) else table
+
+
+def main(paths, seeds=()):
+    tables = [load(p) for p in paths]
+    table = dict(tables[0])
+    for other in tables[1:]:
+        if other["split"] != table["split"] or other["clips"] != table["clips"]:
+            raise SystemExit(f"the tables score different sets: {table['dataset']}/{table['split']} and "
+                             f"{other['dataset']}/{other['split']} (clips per scenario differ)")
+        if other["dataset"] != table["dataset"]:
+            # The first scoring ran before v3 sets were named causeway-sim-v3-seedN: the same
+            # seed and clips under the older name. Said, not hidden.
+            print(f"note: {other['dataset']!r} and {table['dataset']!r} are one set under two names "
+                  "(same split and clips per scenario)\n")
+    seen, methods = set(), []
+    for t in tables:
+        for m in t["methods"]:
+            if m["method"] not in seen:
+                seen.add(m["method"])
+                methods.append(m)
+    table["methods"] = methods
     clips = ", ".join(f"{SHORT.get(s, s)} {table['clips'][s]}" for s in HDD)
     print(f"data set {table['dataset']!r}, split {table['split']}, clips per scenario: {clips}\n")
     print("| method | supervision | " + " | ".join(f"{SHORT[s]} mAcc" for s in HDD)
@@ -86,7 +110,7 @@ def main(path, seeds=()):
 
 
 def parse(argv):
-    path, seeds, rest = None, [], list(argv)
+    paths, seeds, rest = [], [], list(argv)
     while rest:
         a = rest.pop(0)
         if a == "--seeds":
@@ -94,13 +118,11 @@ def parse(argv):
                 raise SystemExit("--seeds takes LABEL=METHOD,METHOD,...")
             label, _, names = rest.pop(0).partition("=")
             seeds.append((label, [n for n in names.split(",") if n]))
-        elif path is None:
-            path = a
         else:
-            raise SystemExit(f"unexpected argument {a!r}")
-    if path is None:
+            paths.append(a)
+    if not paths:
         raise SystemExit(__doc__)
-    return path, seeds
+    return paths, seeds
 
 
 if __name__ == "__main__":

@@ -144,15 +144,16 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.command == "export":
         from .export import export_graphs, parity, write_card
+        from .hires import HiresConfig
         from .train import load_run
 
         model, config = load_run(args.run)
         # The split pair's contract (ego_feature = mean of feature_map) holds only when the
         # object branch pools the last stage; other models ship the monolithic graph only.
         # A box-only model has no encoder to split off.
-        # The high-resolution object branch reads a second map per frame: monolithic only.
+        # The high-resolution object branch (hires.py) reads a second map per frame: monolithic only.
         split = (not args.no_split and model.cfg.aggregation == "mean" and model.cfg.roi_stage == 0
-                 and model.cfg.object_stem == 0 and model.cfg.scene_pool == 1
+                 and not isinstance(model.cfg, HiresConfig)
                  and model.cfg.backbone != "none")
         files = export_graphs(model, Path(args.out_dir), args.name, split=split)
         report = None if args.no_parity else parity(model, files)

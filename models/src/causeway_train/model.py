@@ -24,13 +24,6 @@ Shape symbols (used in every docstring and comment below):
     g = h_e (+) mean over valid i of h_i     (attention variant: attention-weighted sum)
     g -> FC 100-50-10 -> 2 logits, class order (go, stop)
 
-    With `scene_pool` = k > 1 and `object_stem` = S (model v3's high-resolution object branch),
-    the graph's input is k times the scene path's resolution: the backbone sees the frame
-    average-pooled by k (and the mask min-pooled: a cell is removed if any of its pixels is),
-    while a shallow stem (two 3x3 convolutions of stride 2, S channels) reads the masked
-    frame at the full input resolution, and each object's box is RoIAligned from that finer map
-    too ([.., S*STEM_ROI*STEM_ROI], concatenated before the object LSTM).
-
     The pixel-attention baseline (aggregation "pixel", Kim & Canny 2017) has no object branch
     and no ego LSTM: per frame t, a soft attention alpha_t [B,h*w] over the map's cells, asked
     by the previous LSTM state, pools a context [B,C] for an LSTM cell; h_T -> FC -> logits,
@@ -50,15 +43,6 @@ Why it is shaped so:
   background; a stride-4 map gives it two cells for a fraction of the cost of a larger input.
   The encoder's `feature_map` output is then that finer map (the card's feature_stride and
   feature_channels say which), so the ONNX contract does not change.
-- `scene_pool` / `object_stem` (model v3, issue 28): what decides a crossing pedestrian or a
-  signalling car is a few pixels inside the object's box (facing, a turn lamp); at 160x96 a
-  pedestrian's face is one pixel and the stride-16 map has none of it. Pooling the scene path
-  keeps its cost and receptive field as the reference's, and the stem adds the fine view for
-  objects only, so one change, the object
-  branch's resolution, is what a comparison at the same budget measures. The stem sees the
-  removal as zeroed pixels (the mask times the frame): a removed object's pixels never reach a
-  kept object's fine RoI. No encoder/decoder split is exported for such a model (the split's
-  contract has one map per frame); the engine runs its monolithic graph.
 - The model always appends one invalid dummy object inside `Decoder.forward`: ONNX Runtime's
   LSTM aborts the whole process at batch 0, which N = 0 would otherwise produce.
 - `window / clamp(count, min=1)` instead of `window / (count + eps)`: torch 2.9.1's ONNX
@@ -115,13 +99,6 @@ class ModelConfig:
     # looks like, not where it is; "in my lane and near" is most of why an object stops the
     # driver. 0: none (the paper, and the v1 models); else the width of its embedding.
     geometry: int = 0
-    # Model v3 (issue 28): the backbone sees the input pooled by this factor (1: the input
-    # itself, every model before v3) ...
-    scene_pool: int = 1
-    # ... and a stem of this many channels reads the full-resolution masked input for the
-    # object branch (0: none). Both are left out of `to_dict` at these defaults, so the cards
-    # of models without them read exactly as they did.
-    object_stem: int = 0
 
     def __post_init__(self) -> None:
         self.blocks = tuple(int(b) for b in self.blocks)
@@ -162,15 +139,7 @@ class ModelConfig:
                 f"model config: roi_stage {self.roi_stage} must be 0 (the last stage) or a stage "
                 f"1..{len(self.blocks)}"
             )
-        if self.scene_pool < 1 or self.object_stem < 0:
-            raise ValueError(f"model config: scene_pool {self.scene_pool} must be >= 1 and object_stem "
-                             f"{self.object_stem} >= 0")
-        if (self.scene_pool > 1 or self.object_stem) and not (
-                self.backbone == "partial" and self.mask_mode == "conv" and self.use_objects
-                and self.aggregation in ("mean", "attention")):
-            raise ValueError("model config: scene_pool and object_stem (the high-resolution object branch) "
-                             "need a partial CNN with the conv mask and an object branch")
-        s = 4 * 2 ** (len(self.blocks) - 1) * self.scene_pool
+        s = 4 * 2 ** (len(self.blocks) - 1)
         if self.input_width % s or self.input_height % s:
             raise ValueError(
                 f"model config: input {self.input_width}x{self.input_height} must be a multiple of "
@@ -184,8 +153,7 @@ class ModelConfig:
 
     @property
     def feature_stride(self) -> int:
-        """In input pixels: the pooled scene path's stride times the pooling."""
-        return 4 * 2 ** (self.roi_source - 1) * self.scene_pool
+        return 4 * 2 ** (self.roi_source - 1)
 
     @property
     def feature_channels(self) -> int:
@@ -197,9 +165,6 @@ class ModelConfig:
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
-        for key, default in (("scene_pool", 1), ("object_stem", 0)):
-            if d[key] == default:
-                del d[key]
         d["blocks"] = list(self.blocks)
         d["fc"] = list(self.fc)
         return d
@@ -214,8 +179,6 @@ class ModelConfig:
 
 
 GEOMETRY = 6  # x1/W, y1/H, x2/W, y2/H, box width/W, box height/H
-STEM_STRIDE = 4  # the object stem's map, in input pixels: 8x finer than the reference's stride-16 map at 160x96
-STEM_ROI = 4  # its RoIAlign output size: a 12-16 px tall pedestrian spans 3-4 of its cells
 
 
 def box_geometry(boxes: torch.Tensor, width: int, height: int) -> torch.Tensor:
@@ -342,22 +305,8 @@ class Encoder(nn.Module):
         # convolution mask while training (section IV-C); cfg.mask_mode is the operator
         # used for inference, evaluation and export.
         self.mask_mode = cfg.mask_mode
-        if cfg.object_stem:
-            c = cfg.object_stem
-            self.stem = nn.Sequential(
-                nn.Conv2d(3, c, 3, 2, 1, bias=False), nn.BatchNorm2d(c), nn.ReLU(),
-                nn.Conv2d(c, c, 3, 2, 1, bias=False), nn.BatchNorm2d(c), nn.ReLU(),
-            )
-
-    def stem_map(self, frame: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        """frame [B,3,H,W], mask [B,1,H,W] -> the object stem's map [B,S,H/4,W/4] of the frame
-        with the removed pixels zeroed."""
-        return self.stem(frame * mask)
 
     def forward(self, frame: torch.Tensor, mask: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        if self.cfg.scene_pool > 1:
-            k = self.cfg.scene_pool
-            frame, mask = F.avg_pool2d(frame, k), -F.max_pool2d(-mask, k)
         if self.mask_mode == "feature":
             return self._feature_removal(frame, mask)
         if self.mask_mode == "rgb":
@@ -401,7 +350,7 @@ class Decoder(nn.Module):
             self.ego_lstm = nn.LSTM(cfg.ego_channels, e, batch_first=True)
         if cfg.use_objects:
             self.roi_reduce = nn.Conv2d(c, cfg.roi_channels, 1)
-            obj_in = cfg.roi_channels * cfg.roi_size**2 + cfg.object_stem * STEM_ROI**2
+            obj_in = cfg.roi_channels * cfg.roi_size**2
             if cfg.geometry:
                 self.geometry = nn.Linear(GEOMETRY, cfg.geometry)
                 obj_in += cfg.geometry
@@ -420,10 +369,8 @@ class Decoder(nn.Module):
         layers.append(nn.Linear(prev, 2))
         self.classifier = nn.Sequential(*layers)
 
-    def object_states(self, feature_maps: torch.Tensor, boxes: torch.Tensor,
-                      stem_maps: torch.Tensor | None = None) -> torch.Tensor:
-        """RoIAlign every object in every frame, reduce, run the shared LSTM: -> [B, N, E].
-        `stem_maps` [B,T,S,H/4,W/4]: the object stem's, pooled too (model v3)."""
+    def object_states(self, feature_maps: torch.Tensor, boxes: torch.Tensor) -> torch.Tensor:
+        """RoIAlign every object in every frame, reduce, run the shared LSTM: -> [B, N, E]."""
         cfg = self.cfg
         b, t, c, fh, fw = feature_maps.shape
         n = boxes.shape[2]
@@ -438,10 +385,6 @@ class Decoder(nn.Module):
                            spatial_scale=1.0 / cfg.feature_stride, sampling_ratio=2, aligned=True)
         reduced = F.relu(pooled)  # [B*T*N, D, R, R]
         seq = reduced.reshape(b, t, n, -1)  # [B, T, N, D*R*R]
-        if stem_maps is not None:
-            fine = roi_align(stem_maps.flatten(0, 1), rois, output_size=STEM_ROI,
-                             spatial_scale=1.0 / STEM_STRIDE, sampling_ratio=2, aligned=True)
-            seq = torch.cat([seq, fine.reshape(b, t, n, -1)], dim=3)  # [B, T, N, D*R*R + S*4*4]
         if cfg.geometry:
             # tanh, not ReLU: a small embedding must not start (or die) all-zero.
             where = torch.tanh(self.geometry(box_geometry(boxes, cfg.input_width, cfg.input_height)))
@@ -469,7 +412,7 @@ class Decoder(nn.Module):
             maps.append(alpha.reshape(b, fh, fw))
         return self.classifier(self.dropout(h)), torch.stack(maps, dim=1)  # [B, 2], [B, T, h, w]
 
-    def forward(self, feature_maps, ego_features, boxes, obj_valid, stem_maps=None):
+    def forward(self, feature_maps, ego_features, boxes, obj_valid):
         if self.cfg.aggregation == "pixel":
             return self.pixel_attention(feature_maps)
         out, _ = self.ego_lstm(ego_features)
@@ -481,7 +424,7 @@ class Decoder(nn.Module):
         # The always-invalid dummy object: N + 1 >= 1, so the object LSTM never sees batch 0.
         boxes = torch.cat([boxes, boxes.new_zeros(b, t, 1, 4)], dim=2)
         valid = torch.cat([obj_valid, obj_valid.new_zeros(b, 1)], dim=1)
-        h_o = self.dropout(self.object_states(feature_maps, boxes, stem_maps))  # [B, N+1, E]
+        h_o = self.dropout(self.object_states(feature_maps, boxes))  # [B, N+1, E]
         if self.cfg.aggregation == "mean":
             # g = h_e (+) (1/N) sum_i h_i over the valid objects; 0 when there are none.
             agg = (h_o * valid.unsqueeze(2)).sum(1) / torch.clamp(valid.sum(1, keepdim=True), min=1.0)
@@ -515,11 +458,7 @@ class DrivingModel(nn.Module):
         feature_map, ego = self.encoder(frames.flatten(0, 1), masks.flatten(0, 1))
         feature_maps = feature_map.reshape(b, t, *feature_map.shape[1:])
         ego_features = ego.reshape(b, t, -1)
-        stem_maps = None
-        if self.cfg.object_stem:
-            stem = self.encoder.stem_map(frames.flatten(0, 1), masks.flatten(0, 1))
-            stem_maps = stem.reshape(b, t, *stem.shape[1:])
-        return self.decoder(feature_maps, ego_features, boxes, obj_valid, stem_maps)
+        return self.decoder(feature_maps, ego_features, boxes, obj_valid)
 
 
 def make_model(cfg: ModelConfig) -> nn.Module:

@@ -16,7 +16,7 @@ import numpy as np
 import onnxruntime as ort
 import torch
 
-from .model import ModelConfig
+from .hires import model_config
 
 
 @dataclass
@@ -33,7 +33,7 @@ class OnnxModel:
         graph = Path(graph)
         card_path = graph.with_name(graph.name.replace(".onnx", ".card.json"))
         card = json.loads(card_path.read_text())
-        self.cfg = ModelConfig.from_dict(card["model"])
+        self.cfg = model_config(card["model"])
         self.card = card
         self.encoder = _Encoder(card.get("removal_operator", self.cfg.mask_mode))
         opts = ort.SessionOptions()

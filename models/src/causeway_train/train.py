@@ -26,7 +26,8 @@ from tqdm import tqdm
 from .batches import WindowSet, cache_frames, collate, normalise
 from .dataset import GO, STOP, read_dataset
 from .evaluate import evaluate, go_stop_accuracy
-from .model import DrivingModel, ModelConfig, logits_of, make_model, parameter_count
+from .hires import make_model_for, model_config
+from .model import DrivingModel, logits_of, parameter_count
 from .reviewed import resolve as resolve_reviewed
 from .variants import variant as find_variant
 
@@ -91,9 +92,9 @@ def pick_device(name: str | None) -> torch.device:
 
 def build_model(tc: TrainConfig) -> tuple[DrivingModel, bool]:
     v = find_variant(tc.variant)
-    cfg = ModelConfig(**{**v.model, **tc.model})
+    cfg = model_config({**v.model, **tc.model})
     intervention = v.intervention if tc.intervention is None else tc.intervention
-    return make_model(cfg), intervention
+    return make_model_for(cfg), intervention
 
 
 def save_weights(model: DrivingModel, path: Path) -> None:
@@ -110,7 +111,7 @@ def load_run(run: Path | str, device="cpu") -> tuple[DrivingModel, dict]:
     if not cpath.exists():
         raise FileNotFoundError(f"{cpath}: not a run directory (no config.json)")
     config = json.loads(cpath.read_text())
-    model = make_model(ModelConfig.from_dict(config["model"]))
+    model = make_model_for(model_config(config["model"]))
     wpath = run / "model.safetensors"
     if not wpath.exists():
         raise FileNotFoundError(f"{wpath}: the run has no weights yet")

@@ -52,8 +52,8 @@ VARIANTS: dict[str, Variant] = {
                 "Partial CNN + Object / Convolution / no TwI"),
         Variant(REFERENCE, {"mask_mode": "conv", "use_objects": True}, True,
                 "Partial CNN + Object / Convolution / TwI (ours, the reference)"),
-        # Model v3 (issue 28): the object branch also pools a full-resolution stem (320x192
-        # input; the scene path sees it pooled to the reference's 160x96). `model.py` says why.
+        # Model v3 (issue 28, `hires.py`): the object branch also pools a full-resolution stem
+        # (320x192 input; the scene path sees it pooled to the reference's 160x96).
         Variant("partial_cnn_object_hires",
                 {"mask_mode": "conv", "use_objects": True, "input_width": 320, "input_height": 192,
                  "scene_pool": 2, "object_stem": 16}, True,
