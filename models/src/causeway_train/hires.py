@@ -21,6 +21,8 @@ Why it is shaped so:
   Python stack trace (file and line) in their ONNX metadata, so lines added to `model.py`
   change the bytes of every graph the reference recipe exports, and `scripts/train-reference`
   would no longer remake the shipped graphs bit for bit. `model.py` stays as they were made.
+- So `HiresDecoder.object_states` and `forward` repeat `Decoder`'s (mean aggregation only)
+  with the stem added: the price of leaving `model.py`'s lines alone.
 - Monolithic graph only: the encoder/decoder split's contract has one map per frame; the engine
   runs the monolithic graph, which takes the card's input size as every graph does, so the Rust
   side needs nothing new.
