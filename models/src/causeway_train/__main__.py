@@ -88,6 +88,10 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--remove-all", type=float, default=0.0, metavar="SHARE",
                    help="--scheme counterfactual: this share of hole events removes every object of the "
                         "window, trained with go except where a light or sign stopped the ego (0: off)")
+    t.add_argument("--select-every", type=int, default=0, metavar="STEPS",
+                   help="every STEPS optimiser steps and at the end, score the model on the validation split "
+                        "(HDD mAcc and stop_no_object false alarms, equal weights) and keep the best as the "
+                        "run's model (0: the last weights)")
     t.add_argument("--device", default=None, help="cpu or cuda (default: cuda when present)")
     t.add_argument("--log-every", type=int, default=20)
     t.add_argument("--threads", type=int, default=None, help="torch CPU threads")
@@ -135,6 +139,7 @@ def main(argv: list[str] | None = None) -> int:
                          scheme="paper" if args.paper_algorithm else args.scheme,
                          reviewed=args.reviewed, reviewed_clips=args.reviewed_clips,
                          reviewed_seed=args.reviewed_seed, remove_all=args.remove_all,
+                         select_every=args.select_every,
                          log_every=args.log_every, device=args.device, threads=args.threads,
                          model={k: v for k, v in overrides.items() if v is not None})
         metrics = train(tc, argv=["python -m causeway_train", *argv])

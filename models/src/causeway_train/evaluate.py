@@ -412,6 +412,44 @@ HEIGHT_EDGES = (8, 16, 32)
 HEIGHT_BUCKETS = ("<8", "8-16", "16-32", ">=32")
 
 
+# The scenarios of the paper's Table 1 (HDD), whose mean mAcc is every headline number.
+HDD_SCENARIOS = ("crossing_vehicle", "crossing_pedestrian", "parked_vehicle", "congestion")
+
+
+@torch.no_grad()
+def selection_score(model: DrivingModel, windows: WindowSet, device) -> dict:
+    """The validation score a checkpoint is chosen by when false alarms count (`train
+    --select-every`, issue 28 item 5): the mean of five equally weighted parts, each in [0, 1] —
+    the mAcc of each HDD scenario (`acc_tally`) and 1 − the false-alarm rate on stop_no_object
+    (`flag_tally`), both counted by the one scoring rule from the model's own removals. Parts the
+    split lacks are left out of the mean (`score` is None when it has none). Only full removals
+    are run (factual + one per object), not the causal contrast's extra passes: this runs
+    several times per training run, on the validation split only."""
+    previous = model.encoder.mask_mode
+    model.encoder.mask_mode = model.cfg.mask_mode
+    try:
+        results: dict[tuple[str, int], dict[int, float]] = {}
+        factual: dict[tuple[str, int], float] = {}
+        for i, w in enumerate(windows.windows):
+            clip = windows.clips[w.clip]
+            if not (clip.scenario == "stop_no_object" or is_risk_sample(clip, w.end)):
+                continue
+            n = len(w.track_ids)
+            p = intervene(model, windows, i, device, [([], [])] + [([k], [k]) for k in range(n)], [])
+            factual[(clip.id, w.end)] = float(p[0])
+            results[(clip.id, w.end)] = {w.track_ids[k]: float(p[1 + k]) for k in range(n)}
+    finally:
+        model.encoder.mask_mode = previous
+    acc = acc_tally(windows.clips, results, windows.t)
+    flags = flag_tally([c for c in windows.clips if c.scenario == "stop_no_object"], results, factual, windows.t)
+    macc = {s: acc[s]["macc"] for s in HDD_SCENARIOS if s in acc}
+    false_alarm = (flags.get("stop_no_object") or {}).get("false_alarm")
+    parts = list(macc.values()) + ([1.0 - false_alarm] if false_alarm is not None else [])
+    return {"score": float(np.mean(parts)) if parts else None, "macc": macc,
+            "mean_macc": float(np.mean(list(macc.values()))) if macc else None,
+            "stop_no_object_false_alarm": false_alarm}
+
+
 def height_bucket(height: float) -> str:
     """The `top1_by_height` bucket of a box `height` input pixels tall."""
     return HEIGHT_BUCKETS[sum(height >= edge for edge in HEIGHT_EDGES)]

@@ -256,6 +256,12 @@ def _card_training(config: dict | None, metrics: dict | None) -> dict:
     m = metrics or {}
     # Only where it was on, so the cards of runs without it read as they always did.
     remove_all = {"remove_all": tc["remove_all"]} if tc.get("remove_all") else {}
+    # Which weights of the run the graphs are (train --select-every): the step chosen on the
+    # validation split, and by what; absent where the last weights are the model.
+    chosen = m.get("selection")
+    checkpoint = {"checkpoint": {"selected_on": "validation split", "rule": chosen["rule"],
+                                 "every_steps": chosen["every_steps"], "chosen_step": chosen["chosen_step"],
+                                 "candidates": len(chosen["candidates"])}} if chosen else {}
     return {
         "scheme": tc.get("scheme"),
         "optimizer": tc.get("optimizer", "adam"),  # runs before the choice existed used Adam
@@ -274,6 +280,7 @@ def _card_training(config: dict | None, metrics: dict | None) -> dict:
         "device": (config or {}).get("device"),
         "hardware": (config or {}).get("hardware"),
         **remove_all,
+        **checkpoint,
     }
 
 

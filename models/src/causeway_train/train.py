@@ -2,7 +2,8 @@
 
 A run directory holds: `config.json` (variant, model config, training settings, data set,
 the command), `log.jsonl` (one JSON object per logged step and per epoch), `model.safetensors`
-(the weights after the latest epoch), `metrics.json` (the final validation numbers). Adam with
+(the weights after the latest epoch, or with `select_every` the chosen ones, the latest then in
+`model-last.safetensors`), `metrics.json` (the final validation numbers). Adam with
 the paper's learning rate 5e-4 and weight decay 5e-4 (or AdamW, `optimizer`), batch 16; the epoch count is the paper's
 10, cut short by `max_minutes` for CPU budgets, or by `max_steps` (the same number of optimiser
 steps for every run of a comparison, whatever else shares the CPU).
@@ -25,7 +26,7 @@ from tqdm import tqdm
 
 from .batches import WindowSet, cache_frames, collate, normalise
 from .dataset import GO, STOP, read_dataset
-from .evaluate import evaluate, go_stop_accuracy
+from .evaluate import HDD_SCENARIOS, evaluate, go_stop_accuracy, is_risk_sample, selection_score
 from .hires import make_model_for, model_config
 from .model import DrivingModel, logits_of, parameter_count
 from .reviewed import resolve as resolve_reviewed
@@ -78,6 +79,13 @@ class TrainConfig:
     # scheme "counterfactual": the share of hole events that first try the "remove every object"
     # counterfactual (batches.WindowSet.remove_all_label): go, except at a light or sign. 0: off.
     remove_all: float = 0.0
+    # Checkpoint selection that counts false alarms (issue 28 item 5): every this many optimiser
+    # steps and at the end, score the model on the validation split (`evaluate.selection_score`:
+    # the four HDD scenarios' mAcc and 1 − stop_no_object false alarms, equal weights) and keep
+    # the best-scoring weights as the run's model. Scoring does not touch the training's random
+    # draws, so the last weights are the ones the run would have had without it. 0: the last
+    # weights are the model (every shipped recipe).
+    select_every: int = 0
     log_every: int = 20
     device: str | None = None
     threads: int | None = None  # torch CPU threads (default: torch's, one per core)
@@ -95,6 +103,52 @@ def build_model(tc: TrainConfig) -> tuple[DrivingModel, bool]:
     cfg = model_config({**v.model, **tc.model})
     intervention = v.intervention if tc.intervention is None else tc.intervention
     return make_model_for(cfg), intervention
+
+
+class CheckpointSelection:
+    """`select_every`: the candidates scored so far and the best one's weights (kept on disk as
+    `model-best.safetensors`, not in memory, so a long run holds one extra copy at most there)."""
+
+    def __init__(self, out: Path, every: int, val_set: WindowSet, device):
+        scorable = any(c.scenario == "stop_no_object" for c in val_set.clips) or any(
+            val_set.clips[w.clip].scenario in HDD_SCENARIOS and is_risk_sample(val_set.clips[w.clip], w.end)
+            for w in val_set.windows)
+        if not scorable:
+            raise ValueError("--select-every: the validation split has no risk sample of an HDD scenario "
+                             "and no stop_no_object clip to score a checkpoint on")
+        self.out, self.every, self.val_set, self.device = out, every, val_set, device
+        self.candidates: list[dict] = []
+        self.best: dict | None = None
+
+    def consider(self, model: DrivingModel, step: int, log: "JsonlLog") -> None:
+        if self.candidates and self.candidates[-1]["step"] == step:
+            return  # the last periodic candidate was the final step
+        scored = selection_score(model, self.val_set, self.device)
+        candidate = {"step": step, **scored}
+        self.candidates.append(candidate)
+        log.write(kind="select", **candidate)
+        tqdm.write(f"step {step}: selection score {_fmt(scored['score'])} (HDD mAcc "
+                   f"{_fmt(scored['mean_macc'])}, stop_no_object false alarms "
+                   f"{_fmt(scored['stop_no_object_false_alarm'])})")
+        # Ties keep the earlier candidate; an unscorable one (no window with an object) only
+        # stands in until a scored one comes.
+        score = -1.0 if scored["score"] is None else scored["score"]
+        if self.best is None or score > (-1.0 if self.best["score"] is None else self.best["score"]):
+            self.best = candidate
+            save_weights(model, self.out / "model-best.safetensors")
+
+    def best_weights(self) -> dict:
+        return load_file(str(self.out / "model-best.safetensors"))
+
+    def record(self) -> dict:
+        return {"every_steps": self.every,
+                "rule": "mean of the four HDD scenarios' validation mAcc and 1 - stop_no_object false alarms",
+                "chosen_step": self.best["step"] if self.best else None,
+                "candidates": self.candidates}
+
+
+def _fmt(x: float | None) -> str:
+    return "n/a" if x is None else f"{x:.3f}"
 
 
 def save_weights(model: DrivingModel, path: Path) -> None:
@@ -168,6 +222,11 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
         raise ValueError("--reviewed and --reviewed-clips are read only by --scheme reviewed")
     model, intervention = build_model(tc)
     cfg = model.cfg
+    if tc.select_every < 0:
+        raise ValueError(f"--select-every {tc.select_every}: a number of steps, or 0 for off")
+    if tc.select_every and cfg.aggregation == "pixel":
+        raise ValueError("--select-every scores removals by intervention; the pixel-attention baseline "
+                         "is scored through its causality test instead")
     model.to(device)
 
     ds = read_dataset(tc.data, splits=("train", "val"), limit=tc.limit_clips)
@@ -254,6 +313,7 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
     deadline = start + tc.max_minutes * 60 if tc.max_minutes else None
     step, windows_seen, stopped_early, train_seconds = 0, 0, False, 0.0
     epochs_done = 0
+    selection = CheckpointSelection(out, tc.select_every, val_set, device) if tc.select_every else None
     for epoch in range(tc.epochs):
         train_set.set_epoch(epoch)
         model.train()
@@ -283,7 +343,13 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
                           train_accuracy=running_ok / running_n, lr=optimiser.param_groups[0]["lr"],
                           elapsed_s=round(elapsed, 2))
                 bar.set_postfix(loss=f"{running / running_n:.3f}", acc=f"{running_ok / running_n:.2f}")
-            if (deadline and time.time() > deadline) or (tc.max_steps and step >= tc.max_steps):
+            finished = bool((deadline and time.time() > deadline) or (tc.max_steps and step >= tc.max_steps))
+            if selection is not None and step % tc.select_every == 0 and not finished:
+                model.encoder.mask_mode = cfg.mask_mode
+                selection.consider(model, step, log)
+                model.train()
+                model.encoder.mask_mode = train_mode
+            if finished:
                 stopped_early = True
                 break
         train_seconds += time.time() - t_epoch
@@ -301,11 +367,18 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
         if stopped_early:
             break
 
+    if selection is not None:
+        selection.consider(model, step, log)
+        save_weights(model, out / "model-last.safetensors")
+        model.load_state_dict(selection.best_weights())
+        save_weights(model, out / "model.safetensors")
     metrics = {"epochs": epochs_done, "steps": step, "stopped_early": stopped_early,
                "train_seconds": round(train_seconds, 1),
                "train_windows_per_s": round(windows_seen / max(train_seconds, 1e-9), 2),
                "train_clips_per_s": round(windows_seen / max(train_seconds, 1e-9) / max(
                    len(train_set) / max(len(ds.clips["train"]), 1), 1e-9), 3)}
+    if selection is not None:
+        metrics["selection"] = selection.record()
     if len(val_set):
         metrics["val"] = evaluate(model, val_set, device)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
