@@ -249,7 +249,10 @@ async fn an_unknown_name_says_so_and_a_hostile_path_names_no_page() -> Result<()
         format!("/present/{dataset}/clip%2Fa"),
     ] {
         b.client.goto(&format!("{}{hostile}", server.url)).await?;
-        let text = b.text_of("main.page").await?;
+        // The page's own error paragraph, not `main.page` itself: that exists from the first
+        // paint, while it still says "Connecting to the server…" (read then, under load, the
+        // text was the loading line).
+        let text = b.text_of("main.page p.error").await?;
         ensure!(
             text.contains("There is no such page"),
             "{hostile}: the page says {text:?}"
