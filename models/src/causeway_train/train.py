@@ -132,8 +132,7 @@ class CheckpointSelection:
                    f"{_fmt(scored['stop_no_object_false_alarm'])})")
         # Ties keep the earlier candidate; an unscorable one (no window with an object) only
         # stands in until a scored one comes.
-        score = -1.0 if scored["score"] is None else scored["score"]
-        if self.best is None or score > (-1.0 if self.best["score"] is None else self.best["score"]):
+        if self.best is None or _rank(candidate) > _rank(self.best):
             self.best = candidate
             save_weights(model, self.out / "model-best.safetensors")
 
@@ -145,6 +144,10 @@ class CheckpointSelection:
                 "rule": "mean of the four HDD scenarios' validation mAcc and 1 - stop_no_object false alarms",
                 "chosen_step": self.best["step"] if self.best else None,
                 "candidates": self.candidates}
+
+
+def _rank(candidate: dict) -> float:
+    return -1.0 if candidate["score"] is None else candidate["score"]
 
 
 def _fmt(x: float | None) -> str:
@@ -345,10 +348,10 @@ def train(tc: TrainConfig, argv: list[str] | None = None) -> dict:
                 bar.set_postfix(loss=f"{running / running_n:.3f}", acc=f"{running_ok / running_n:.2f}")
             finished = bool((deadline and time.time() > deadline) or (tc.max_steps and step >= tc.max_steps))
             if selection is not None and step % tc.select_every == 0 and not finished:
-                model.encoder.mask_mode = cfg.mask_mode
+                # selection_score removes with the inference operator and puts train_mode back;
+                # its passes leave the model in eval mode.
                 selection.consider(model, step, log)
                 model.train()
-                model.encoder.mask_mode = train_mode
             if finished:
                 stopped_early = True
                 break
