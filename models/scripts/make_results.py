@@ -1,8 +1,8 @@
-"""Writes models/RESULTS.md from TEST-split evaluations only (`python -m causeway_train evaluate
+"""Writes models/RESULTS-v2.md (benchmark v2; v3's RESULTS.md is make_results_v3.py's) from TEST-split evaluations only (`python -m causeway_train evaluate
 --split test --json`), plus the runs' own config/metrics for how each was trained.
 
 Usage:
-  python models/scripts/make_results.py --reference REF.test.eval.json --compare DIR [--out models/RESULTS.md]
+  python models/scripts/make_results.py --reference REF.test.eval.json --compare DIR [--out models/RESULTS-v2.md]
       [--reference-label TEXT] [--notes NOTES.md]
 DIR is the output of models/scripts/compare_schemes.sh: DIR/<scheme>/{config,metrics}.json,
 DIR/<scheme>.test.eval.json, DIR/<scheme>.val.eval.json (val is used for one thing only: naming
@@ -229,7 +229,7 @@ def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--reference", required=True, help="test eval JSON of the shipped model (evaluate --onnx)")
     p.add_argument("--compare", required=True, help="compare_schemes.sh output directory")
-    p.add_argument("--out", default="models/RESULTS.md")
+    p.add_argument("--out", default="models/RESULTS-v2.md")
     p.add_argument("--notes", default=None, help="a markdown file of reading notes, inserted after the tables")
     p.add_argument("--title", default="Results: the driving model on the synthetic benchmark")
     p.add_argument("--data-note", default="", help="said before the data line, e.g. which benchmark")
@@ -244,7 +244,7 @@ def main() -> None:
     args = p.parse_args()
     cmp_dir = Path(args.compare)
     ref = json.loads(Path(args.reference).read_text())
-    assert ref["split"] == "test", "RESULTS.md is made from the test split only"
+    assert ref["split"] == "test", "RESULTS-v2.md is made from the test split only"
     schemes = [s for s in NAMES if (cmp_dir / f"{s}.test.eval.json").exists()]
     evals, vals, configs, metrics = {}, {}, {}, {}
     for s in schemes:
@@ -257,7 +257,7 @@ def main() -> None:
     for item in args.also:
         label, _, path = item.partition("=")
         ev = json.loads(Path(path).read_text())
-        assert ev["split"] == "test", f"{path}: RESULTS.md is made from the test split only"
+        assert ev["split"] == "test", f"{path}: RESULTS-v2.md is made from the test split only"
         also.append((label, ev))
     ref_config = configs.get(args.reference_run) if args.reference_run else None
     rows = [(with_supervision(args.reference_label, ref_config) if ref_config else args.reference_label, ref)] + also + \

@@ -4,7 +4,7 @@ simulator-supervised (`counterfactual`) runs.
 
 Why it is shaped so:
 * **Test split, one scoring rule.** mAcc and go/stop come from each run's
-  `evaluate --split test --json` (the evaluator RESULTS.md is made with). False alarms need
+  `evaluate --split test --json` (the evaluator RESULTS-v2.md is made with). False alarms need
   every window of the clips without a risk object, which that JSON does not keep, so they are
   counted here: factual P(go) and every single removal for each window of those test clips
   (`evaluate.intervene`, the run's own removal operator), then `evaluate.flag_tally`, the rule

@@ -1,4 +1,4 @@
-"""Markdown tables from `evaluate --json` outputs, for models/RESULTS.md.
+"""Markdown tables from `evaluate --json` outputs, for models/RESULTS-v2.md.
 
 `python -m causeway_train.report ROW=EVAL.json ...` prints one table of risk-object top-1
 accuracy per scenario (with the random-selection expectation) and one of go/stop accuracy.
