@@ -22,11 +22,18 @@ models/RESULTS-v2.md, made by make_results.py.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import shlex
 import statistics
 import sys
 from pathlib import Path
+
+# The sealed scorings' own table script: its loader and its "point [interval]" cell, so both
+# files print a cell the same way.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "results" / "sealed"))
+from summary import load as load_evaluation  # noqa: E402
+from summary import pct as with_ci  # noqa: E402
 
 HDD = ["crossing_vehicle", "crossing_pedestrian", "parked_vehicle", "congestion"]
 SHORT = {"crossing_vehicle": "CV", "crossing_pedestrian": "CP", "parked_vehicle": "PV", "congestion": "C"}
@@ -43,9 +50,10 @@ SHIFTED_CONTRAST = 3.0
 TINY_RISE = 0.005            # a mean rise of P(go) below this is "does not move it"
 
 
+@functools.cache
 def load_table(path: Path) -> dict:
-    table = json.loads(path.read_text())
-    return table[0] if isinstance(table, list) else table
+    """One `causeway evaluate --json` table, read once however many rows are drawn from it."""
+    return load_evaluation(path)
 
 
 def bare(name: str) -> str:
@@ -104,14 +112,6 @@ def cell_contrast(cell: dict) -> str:
 
 def pct(v: float | None) -> str:
     return "—" if v is None else f"{100 * v:.1f}"
-
-
-def with_ci(cell: dict, key: str) -> str:
-    v = cell.get(key)
-    if v is None:
-        return "—"
-    lo, hi = (cell.get("ci95") or {}).get(key) or (None, None)
-    return pct(v) + (f" [{pct(lo)}–{pct(hi)}]" if lo is not None else "")
 
 
 def spread(values: list[float | None], scale: float = 100.0, digits: int = 1) -> str:

@@ -3,7 +3,6 @@ committed file must be what the generator writes from the committed spec and sco
 number in it was typed in or left stale), every verdict must follow the issue's rule, and a
 spec naming a model no scoring has is refused by name."""
 
-import copy
 import json
 import subprocess
 import sys
@@ -119,7 +118,6 @@ def test_a_recipe_naming_an_unscored_model_is_refused_by_name(tmp_path):
 def test_scorings_of_different_sets_are_refused(tmp_path):
     report = _write(tmp_path, [_method("model", [0.7] * 4), _method("reviewed", [0.6] * 4), _method("boxes", [0.5] * 4)])
     other = json.loads((tmp_path / "sealed.json").read_text())
-    other = copy.deepcopy(other)
     other["clips"]["congestion"] = 99
     (tmp_path / "other.json").write_text(json.dumps(other))
     with pytest.raises(SystemExit, match="scores another set"):
