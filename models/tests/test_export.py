@@ -12,6 +12,7 @@ import torch
 from causeway_train.export import example_inputs, export_graphs, parity, write_card
 from causeway_train.hires import make_model_for, model_config
 from causeway_train.model import DrivingModel
+from causeway_train.onnx_files import source_locations
 from causeway_train.variants import VARIANTS
 
 TINY = dict(input_width=64, input_height=32, width=8, blocks=(1, 1, 1), hidden=12, roi_size=4, roi_channels=5,
@@ -191,35 +192,71 @@ def test_the_shipped_model_matches_its_card_and_the_contract(name):
             assert np.abs(logits - outs[0]).max() <= 1e-5
 
 
-TRACE = re.compile(r'File "[^"]*/(causeway_train/[a-z_]+\.py)", line (\d+), in \w+\n\s*(.+)')
+SHIPPED_GRAPHS = sorted(p.name for p in MODELS_DIR.glob("*.onnx"))
 
 
-# The v3 graphs (2026-12-21). The v2 ones were exported before later edits moved model.py's
-# lines (issue 24's box-only model among them), so their traces already point elsewhere: a
-# v2 retraining remakes their operators and weights, not their bytes (models/README.md).
-TRACED_AS_TODAY = sorted(p.name for p in MODELS_DIR.glob("causeway-synth-v3*.onnx"))
+@pytest.mark.parametrize("graph", SHIPPED_GRAPHS)
+def test_no_shipped_graph_records_where_its_code_lived(graph):
+    """The exporter writes each operator's Python stack trace (absolute path, line, source
+    text) into the graph; those bytes are part of the sha256 a card records, so a graph that
+    keeps them can be remade bit for bit only in the checkout, at the line numbers, it was
+    exported from. The shipped graphs were re-issued without them on 2026-12-21
+    (models/reissued-graphs.json) and every export strips them (onnx_files.py)."""
+    data = (MODELS_DIR / graph).read_bytes()
+    assert source_locations(onnx.load_from_string(data)) == 0, f"{graph}: operators carry stack traces"
+    assert b"causeway_train/" not in data, f"{graph}: a path into the training code is in the file"
 
 
-@pytest.mark.parametrize("graph", TRACED_AS_TODAY)
-def test_the_shipped_graphs_stack_traces_still_point_at_the_same_source_lines(graph):
-    """Every shipped graph carries, per operator, the Python stack trace of the code that made
-    it (file, line, source text) in its ONNX metadata; those bytes are part of the sha256 the
-    card records. A line added above a traced one in model.py (or export.py, boxes_only.py)
-    moves it, and `scripts/train-reference` would no longer remake the shipped graphs bit for
-    bit: new model code goes after the traced code or into a module of its own (hires.py)."""
-    model = onnx.load(str(MODELS_DIR / graph), load_external_data=False)
-    src = Path(__file__).resolve().parents[1] / "src"
-    sources: dict[str, list[str]] = {}
-    moved, checked = [], 0
-    for node in model.graph.node:
-        for prop in node.metadata_props:
-            if prop.key != "pkg.torch.onnx.stack_trace":
-                continue
-            for rel, line, text in TRACE.findall(prop.value):
-                lines = sources.setdefault(rel, (src / rel).read_text().splitlines())
-                n = int(line)
-                checked += 1
-                if n > len(lines) or lines[n - 1].strip() != text.strip():
-                    moved.append(f"{rel}:{n} was {text.strip()!r}")
-    assert checked > 0, f"{graph}: no stack trace of causeway_train code in its metadata"
-    assert not moved, f"{graph}: traced source lines moved: {sorted(set(moved))[:5]}"
+TINY_MODULE = """
+import torch
+from torch import nn
+
+
+class Tiny(nn.Module):
+    def __init__(self):
+        super().__init__()
+        self.conv = nn.Conv2d(3, 4, 3, padding=1)
+        self.head = nn.Linear(4, 2)
+
+    def forward(self, frames):
+        return self.head(torch.relu(self.conv(frames)).mean(dim=(2, 3)))
+"""
+
+
+def _load_module(path: Path, name: str):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_an_export_is_the_same_bytes_wherever_the_model_code_lives(tmp_path):
+    """The same weights, defined by the same code at another path and at other line numbers
+    (what a retraining in a fresh clone, or after an edit above the model, amounts to), export
+    to the same bytes. The raw exporter output differs, so the test can fail."""
+    from causeway_train.export import _export
+
+    here = tmp_path / "a" / "tiny.py"
+    there = tmp_path / "elsewhere" / "deeper" / "tiny.py"
+    here.parent.mkdir(parents=True)
+    there.parent.mkdir(parents=True)
+    here.write_text(TINY_MODULE)
+    there.write_text("# moved down by a comment\n\n\n" + TINY_MODULE)
+    torch.manual_seed(0)
+    first = _load_module(here, "tiny").Tiny().eval()
+    second = _load_module(there, "tiny").Tiny().eval()
+    second.load_state_dict(first.state_dict())
+    x = torch.rand(2, 3, 8, 8)
+    raws, files = [], []
+    for module, name in ((first, "here"), (second, "there")):
+        raw = torch.onnx.export(module, (x,), dynamo=True, opset_version=18, input_names=["frames"],
+                                output_names=["logits"], external_data=False, verbose=False)
+        assert source_locations(raw.model_proto) > 0, "the exporter no longer records stack traces"
+        raws.append(raw.model_proto.SerializeToString())
+        path = tmp_path / f"{name}.onnx"
+        _export(module, (x,), path, ["frames"], ["logits"], None)
+        files.append(path.read_bytes())
+    assert raws[0] != raws[1], "the raw exports agree: this test no longer tests anything"
+    assert files[0] == files[1]

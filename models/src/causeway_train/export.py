@@ -24,6 +24,7 @@ from torch.export import Dim
 from .batches import MEAN, SCALE, STD
 from .evaluate import PIXEL_ATTENTION_THRESHOLD
 from .model import DrivingModel
+from .onnx_files import save_without_source_locations
 
 OPSET = 18
 
@@ -75,7 +76,9 @@ def _export(module: nn.Module, args: tuple, path: Path, input_names, output_name
             verbose=False,
         )
     program.save(str(path), external_data=False)
-    onnx.checker.check_model(str(path))
+    # Re-read and re-written without the exporter's stack traces (onnx_files.py), so that the
+    # bytes, and the card's sha256, do not depend on the checkout's path or model.py's lines.
+    save_without_source_locations(onnx.load(str(path)), path)
 
 
 def sha256(path: Path) -> str:

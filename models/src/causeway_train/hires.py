@@ -17,10 +17,12 @@ Why it is shaped so:
   resolution — is what a comparison at the same budget measures.
 - The stem sees the removal as zeroed pixels (the mask times the frame), so a removed object's
   pixels never reach a kept object's fine RoI (`tests/test_model.py`).
-- A module of its own, not edits to `model.py`: the exported graphs carry each operator's
-  Python stack trace (file and line) in their ONNX metadata, so lines added to `model.py`
-  change the bytes of every graph the reference recipe exports, and `scripts/train-reference`
-  would no longer remake the shipped graphs bit for bit. `model.py` stays as they were made.
+- A module of its own, not edits to `model.py`: when it was written, the exported graphs
+  carried each operator's Python stack trace (file and line) in their ONNX metadata, so lines
+  added to `model.py` changed the bytes of every graph the reference recipe exports and
+  `scripts/train-reference` would no longer remake the shipped graphs bit for bit. Exports
+  now drop those records (onnx_files.py), but the variant keeps its own module: `model.py`
+  stays the reference's code and nothing else.
 - So `HiresDecoder.object_states` and `forward` repeat `Decoder`'s (mean aggregation only)
   with the stem added: the price of leaving `model.py`'s lines alone.
 - Monolithic graph only: the encoder/decoder split's contract has one map per frame; the engine

@@ -17,6 +17,7 @@ import onnx
 import torch
 
 from . import CLASS_NAMES, STRIDES
+from ..onnx_files import save_without_source_locations
 from .model import Detector
 
 OPSET = 18
@@ -53,8 +54,7 @@ def export_onnx(model: Detector, path: str | Path, description: str = "Causeway 
     for k, v in metadata(model, description).items():
         entry = proto.metadata_props.add()
         entry.key, entry.value = k, v
-    onnx.save(proto, str(path))
-    onnx.checker.check_model(str(path))
+    save_without_source_locations(proto, path)  # bytes independent of the checkout (onnx_files.py)
     return path
 
 
