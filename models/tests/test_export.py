@@ -207,20 +207,7 @@ def test_no_shipped_graph_records_where_its_code_lived(graph):
     assert b"causeway_train/" not in data, f"{graph}: a path into the training code is in the file"
 
 
-TINY_MODULE = """
-import torch
-from torch import nn
-
-
-class Tiny(nn.Module):
-    def __init__(self):
-        super().__init__()
-        self.conv = nn.Conv2d(3, 4, 3, padding=1)
-        self.head = nn.Linear(4, 2)
-
-    def forward(self, frames):
-        return self.head(torch.relu(self.conv(frames)).mean(dim=(2, 3)))
-"""
+TINY_MODEL = Path(__file__).resolve().parent / "fixtures" / "tiny_model.py"
 
 
 def _load_module(path: Path, name: str):
@@ -242,8 +229,8 @@ def test_an_export_is_the_same_bytes_wherever_the_model_code_lives(tmp_path):
     there = tmp_path / "elsewhere" / "deeper" / "tiny.py"
     here.parent.mkdir(parents=True)
     there.parent.mkdir(parents=True)
-    here.write_text(TINY_MODULE)
-    there.write_text("# moved down by a comment\n\n\n" + TINY_MODULE)
+    here.write_text(TINY_MODEL.read_text())
+    there.write_text("# moved down by a comment\n\n\n" + TINY_MODEL.read_text())
     torch.manual_seed(0)
     first = _load_module(here, "tiny").Tiny().eval()
     second = _load_module(there, "tiny").Tiny().eval()

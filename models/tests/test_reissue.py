@@ -2,6 +2,7 @@
 exporter's stack traces kept) beside a card that records it."""
 
 import hashlib
+import importlib.util
 import json
 import subprocess
 import sys
@@ -18,14 +19,11 @@ from causeway_train.onnx_files import source_locations
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "reissue_without_source_locations.py"
 
 
-class Tiny(nn.Module):
-    def __init__(self):
-        super().__init__()
-        self.conv = nn.Conv2d(3, 4, 3, padding=1)
-        self.head = nn.Linear(4, 2)
-
-    def forward(self, frames):
-        return self.head(torch.relu(self.conv(frames)).mean(dim=(2, 3)))
+def _tiny() -> nn.Module:
+    spec = importlib.util.spec_from_file_location("tiny", Path(__file__).resolve().parent / "fixtures" / "tiny_model.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.Tiny().eval()
 
 
 def _run(*args: str) -> str:
@@ -37,7 +35,7 @@ def _run(*args: str) -> str:
 def test_reissue_drops_only_the_stack_traces_updates_the_card_and_maps_the_old_sha256(tmp_path):
     torch.manual_seed(0)
     x = torch.rand(1, 3, 8, 8)
-    program = torch.onnx.export(Tiny().eval(), (x,), dynamo=True, opset_version=18, input_names=["frames"],
+    program = torch.onnx.export(_tiny(), (x,), dynamo=True, opset_version=18, input_names=["frames"],
                                 output_names=["logits"], external_data=False, verbose=False)
     graph = tmp_path / "tiny.onnx"
     program.save(str(graph), external_data=False)
@@ -77,7 +75,7 @@ def test_reissue_drops_only_the_stack_traces_updates_the_card_and_maps_the_old_s
 
 def test_reissue_refuses_a_graph_whose_sha256_is_not_the_cards(tmp_path):
     torch.manual_seed(0)
-    program = torch.onnx.export(Tiny().eval(), (torch.rand(1, 3, 8, 8),), dynamo=True, opset_version=18,
+    program = torch.onnx.export(_tiny(), (torch.rand(1, 3, 8, 8),), dynamo=True, opset_version=18,
                                 input_names=["frames"], output_names=["logits"], external_data=False, verbose=False)
     program.save(str(tmp_path / "tiny.onnx"), external_data=False)
     card = {"name": "tiny", "graphs": {"monolithic": {"file": "tiny.onnx", "sha256": "0" * 64}}}
