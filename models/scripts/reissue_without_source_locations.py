@@ -42,10 +42,6 @@ def graph_refs(card: dict) -> list[dict]:
     return [card] if "file" in card and "sha256" in card else []
 
 
-def _dim(dim, dynamic: int) -> int:
-    return dim.dim_value if dim.HasField("dim_value") else dynamic
-
-
 def random_inputs(session: ort.InferenceSession, batch: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
     """Inputs of the graph's own shapes, dynamic axes at BATCH (batch) and 3 (objects). Boxes
     are real boxes inside the frame, so RoI pooling reads pixels and not padding."""

@@ -52,15 +52,10 @@ def strip_source_locations(model: onnx.ModelProto) -> int:
     """Deletes the source-location records in place; returns how many there were."""
     removed = 0
     for node in _nodes(model):
-        keep = [p for p in node.metadata_props if p.key not in SOURCE_LOCATION_KEYS]
-        if len(keep) == len(node.metadata_props):
-            continue
-        removed += len(node.metadata_props) - len(keep)
-        kept = [(p.key, p.value) for p in keep]
-        del node.metadata_props[:]
-        for key, value in kept:
-            entry = node.metadata_props.add()
-            entry.key, entry.value = key, value
+        for i in reversed(range(len(node.metadata_props))):  # the others keep their order
+            if node.metadata_props[i].key in SOURCE_LOCATION_KEYS:
+                del node.metadata_props[i]
+                removed += 1
     return removed
 
 
