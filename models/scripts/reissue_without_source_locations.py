@@ -42,15 +42,17 @@ def graph_refs(card: dict) -> list[dict]:
     return [card] if "file" in card and "sha256" in card else []
 
 
-def random_inputs(session: ort.InferenceSession, batch: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+def random_inputs(session: ort.InferenceSession, batch: int, rng: np.random.Generator,
+                  frame: tuple[int, int]) -> dict[str, np.ndarray]:
     """Inputs of the graph's own shapes, dynamic axes at BATCH (batch) and 3 (objects). Boxes
-    are real boxes inside the frame, so RoI pooling reads pixels and not padding."""
+    are real boxes inside the FRAME (width, height: the card's input), so RoI pooling reads
+    pixels and not padding."""
     feeds = {}
     for arg in session.get_inputs():
         shape = [batch if i == 0 and not isinstance(d, int) else (d if isinstance(d, int) else 3)
                  for i, d in enumerate(arg.shape)]
         if arg.name == "boxes":
-            width, height = 160, 96
+            width, height = frame
             xs = np.sort(rng.uniform(0, width, size=(*shape[:-1], 2)), axis=-1)
             ys = np.sort(rng.uniform(0, height, size=(*shape[:-1], 2)), axis=-1)
             feeds[arg.name] = np.stack([xs[..., 0], ys[..., 0], xs[..., 1], ys[..., 1]], axis=-1).astype(np.float32)
@@ -67,12 +69,12 @@ def _session(data: bytes) -> ort.InferenceSession:
     return ort.InferenceSession(data, options, providers=["CPUExecutionProvider"])
 
 
-def same_outputs(before: bytes, after: bytes) -> None:
+def same_outputs(before: bytes, after: bytes, frame: tuple[int, int]) -> None:
     """Raises unless both graphs give bit-identical outputs on the same random inputs."""
     old, new = _session(before), _session(after)
     rng = np.random.default_rng(0)
     for batch in (1, 2):
-        feeds = random_inputs(old, batch, rng)
+        feeds = random_inputs(old, batch, rng, frame)
         for a, b, meta in zip(old.run(None, feeds), new.run(None, feeds), old.get_outputs()):
             if a.shape != b.shape or not np.array_equal(a, b, equal_nan=True):
                 raise SystemExit(f"output {meta.name} changed at batch {batch}: max |Δ| {np.nanmax(np.abs(a - b))}")
@@ -104,7 +106,8 @@ def main() -> int:
                 continue
             removed = strip_source_locations(model)
             after = model.SerializeToString()
-            same_outputs(before, after)
+            size = card.get("input", {})
+            same_outputs(before, after, (size.get("width", 1), size.get("height", 1)))
             new_sha = hashlib.sha256(after).hexdigest()
             print(f"{path.name}: {removed} stack traces, {len(before)} -> {len(after)} bytes, "
                   f"{ref['sha256'][:12]} -> {new_sha[:12]}, outputs bit-identical")
