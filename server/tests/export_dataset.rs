@@ -22,6 +22,7 @@ fn simulate(root: &Path, clips: usize, seed: u64) {
         seed,
         &SimConfig::default(),
         GenerateOptions {
+            name: None,
             preview: false,
             detections: false,
             progress: false,

@@ -25,6 +25,7 @@ fn a_stopping_clip(root: &Path) -> causeway_core::Clip {
         2_026,
         &SimConfig::default(),
         GenerateOptions {
+            name: None,
             preview: false,
             detections: false,
             progress: false,

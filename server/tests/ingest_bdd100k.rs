@@ -213,6 +213,7 @@ fn a_simulated_clip_survives_export_and_import() {
         5_151,
         &SimConfig::default(),
         GenerateOptions {
+            name: None,
             preview: false,
             detections: false,
             progress: false,

@@ -287,6 +287,7 @@ fn a_simulated_clip_survives_export_and_import() {
         4_242,
         &SimConfig::default(),
         GenerateOptions {
+            name: None,
             preview: false,
             detections: false,
             progress: false,

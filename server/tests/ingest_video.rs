@@ -44,6 +44,7 @@ fn fixture() -> &'static Fixture {
             2_323,
             &SimConfig::default(),
             GenerateOptions {
+                name: None,
                 preview: false,
                 detections: false,
                 progress: false,

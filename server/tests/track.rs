@@ -24,6 +24,7 @@ fn simulated() -> &'static Path {
             9_101,
             &SimConfig::default(),
             GenerateOptions {
+                name: None,
                 preview: false,
                 detections: true,
                 progress: false,

@@ -17,6 +17,7 @@ fn main() -> anyhow::Result<()> {
     let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
     let preview = args.iter().any(|a| a == "preview");
     let opts = causeway_sim::GenerateOptions {
+        name: None,
         preview,
         detections: true,
         progress: false,

@@ -25,8 +25,12 @@ use crate::clip::{self, ClipOptions};
 use crate::config::SimConfig;
 
 /// Options of [`generate`] besides seed, count and config.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 pub struct GenerateOptions {
+    /// The data set's name in its manifest; `None` gives [`dataset_name`]'s. A set drawn under
+    /// another configuration needs its own name ([`dataset_name_under_config`]), or it would
+    /// take the default set's and be refused beside it in one database.
+    pub name: Option<String>,
     pub preview: bool,
     pub detections: bool,
     /// Show a progress bar on stderr (it hides itself when stderr is not a terminal).
@@ -298,6 +302,37 @@ pub fn dataset_name(seed: u64, generation: crate::config::Generation) -> String 
     }
 }
 
+/// The name of a set drawn under a configuration other than the default, `label` naming that
+/// configuration (the config file's stem): `causeway-sim-v3-shifted-seed99`. The seed-only name
+/// belongs to the default camera's clips, so a shifted set simulated with the same seed would
+/// otherwise share it: importing it beside those would be refused (another content under a
+/// taken name), and an evaluation's `--dataset` could not tell the two apart. Characters a
+/// name should not carry (anything but ASCII letters, digits, `-`, `_`) become `-`.
+pub fn dataset_name_under_config(
+    seed: u64,
+    generation: crate::config::Generation,
+    label: &str,
+) -> String {
+    let label: String = label
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    let label = label.trim_matches('-');
+    if label.is_empty() {
+        return dataset_name(seed, generation);
+    }
+    match generation {
+        crate::config::Generation::V2 => format!("causeway-sim-{label}-seed{seed}"),
+        crate::config::Generation::V3 => format!("causeway-sim-v3-{label}-seed{seed}"),
+    }
+}
+
 /// The same clips with every one of them in `test` (for [`GenerateOptions::test_only`]).
 pub fn all_in_test(splits: Splits) -> Splits {
     let mut test: Vec<_> = splits
@@ -350,6 +385,12 @@ pub fn generate(
     opts: GenerateOptions,
 ) -> anyhow::Result<Summary> {
     config.check()?;
+    if let Some(name) = &opts.name {
+        anyhow::ensure!(
+            !name.trim().is_empty() && name.trim() == name && !name.contains(['/', '\\']),
+            "data set name {name:?}: must be non-empty, without surrounding spaces or slashes"
+        );
+    }
     anyhow::ensure!(clips > 0, "--clips must be at least 1");
     anyhow::ensure!(
         clips <= 99_999,
@@ -409,6 +450,9 @@ pub fn generate(
         *summary.per_scenario.entry(*s).or_default() += 1;
     }
     let mut manifest = manifest(seed, config, &scenarios);
+    if let Some(name) = opts.name {
+        manifest.name = name;
+    }
     if opts.test_only {
         manifest.splits = all_in_test(manifest.splits);
     }

@@ -166,6 +166,65 @@ fn benchmark_v2_and_v3_of_one_seed_have_different_names() {
     assert_eq!(v3.name, "causeway-sim-v3-seed7");
 }
 
+/// A set drawn under another configuration carries that configuration's label beside the
+/// seed, so it never takes the default set's name; a label with characters a name should not
+/// hold is tidied, and one with nothing left falls back to the seed-only name.
+#[test]
+fn a_set_under_another_configuration_is_named_after_it() {
+    use causeway_sim::Generation;
+    use causeway_sim::dataset::dataset_name_under_config;
+    assert_eq!(
+        dataset_name_under_config(99, Generation::V3, "shifted"),
+        "causeway-sim-v3-shifted-seed99"
+    );
+    assert_eq!(
+        dataset_name_under_config(98, Generation::V2, "shifted wide.v2"),
+        "causeway-sim-shifted-wide-v2-seed98"
+    );
+    assert_eq!(
+        dataset_name_under_config(5, Generation::V3, "..."),
+        "causeway-sim-v3-seed5"
+    );
+}
+
+/// The name asked for is the one the manifest carries; one that is blank or holds a slash is
+/// refused before a frame is drawn, naming the name.
+#[test]
+fn generate_writes_the_name_it_is_given_and_refuses_a_bad_one() {
+    let cfg = common::small_config();
+    let dir = tempfile::tempdir().expect("temp dir");
+    generate(
+        dir.path(),
+        2,
+        4,
+        &cfg,
+        GenerateOptions {
+            name: Some("dusk-camera-seed4".to_string()),
+            ..Default::default()
+        },
+    )
+    .expect("generates");
+    let manifest = causeway_core::io::read_manifest(dir.path()).expect("manifest");
+    assert_eq!(manifest.name, "dusk-camera-seed4");
+    for bad in ["", "  ", "a/b", " padded"] {
+        let out = tempfile::tempdir().expect("temp dir");
+        let err = generate(
+            out.path(),
+            2,
+            4,
+            &cfg,
+            GenerateOptions {
+                name: Some(bad.to_string()),
+                ..Default::default()
+            },
+        )
+        .expect_err("refused");
+        assert!(format!("{err:#}").contains("data set name"), "{err:#}");
+        let written = std::fs::read_dir(out.path()).expect("read dir").count();
+        assert_eq!(written, 0, "nothing drawn for the bad name {bad:?}");
+    }
+}
+
 /// What a card records as its training data's generator names the benchmark back, for every
 /// generation the simulator draws; anything else names none.
 #[test]

@@ -26,13 +26,14 @@ fn two_runs_on_different_thread_counts_give_byte_identical_datasets() {
     let a = tempfile::tempdir().expect("temp dir");
     let b = tempfile::tempdir().expect("temp dir");
     let opts = GenerateOptions {
+        name: None,
         preview: true,
         detections: true,
         progress: false,
         test_only: false,
     };
     // One thread generates the clips in index order; three interleave them.
-    generate_on(1, a.path(), 8, 42, opts);
+    generate_on(1, a.path(), 8, 42, opts.clone());
     generate_on(3, b.path(), 8, 42, opts);
     let fa = common::all_files(a.path());
     let fb = common::all_files(b.path());

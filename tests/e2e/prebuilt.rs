@@ -86,8 +86,13 @@ fn fixture() -> Result<(tempfile::TempDir, PathBuf)> {
     Ok((root, fresh))
 }
 
+/// Runs the copied script through bash rather than executing the file: the copy was just
+/// written, and a process another test forks meanwhile can inherit the write descriptor until
+/// it execs, which makes executing the file fail with ETXTBSY ("Text file busy"). bash only
+/// reads it.
 fn script(root: &Path, args: &[&str]) -> Result<Output> {
-    Command::new(root.join("scripts/build-frontend"))
+    Command::new("bash")
+        .arg(root.join("scripts/build-frontend"))
         .args(args)
         .current_dir(root)
         .output()
@@ -187,7 +192,9 @@ fn a_prebuilt_file_that_differs_from_the_build_makes_the_check_fail() -> Result<
 fn if_stale_serves_a_matching_prebuilt_copy_without_building() -> Result<()> {
     let (root, _fresh) = fixture()?;
     // No cargo, rustup or wasm-bindgen on PATH: any attempt to build would fail.
-    let out = Command::new(root.path().join("scripts/build-frontend"))
+    // bash by its path, as `script` runs it (ETXTBSY); /bin/bash is on the PATH given below.
+    let out = Command::new("/bin/bash")
+        .arg(root.path().join("scripts/build-frontend"))
         .arg("--if-stale")
         .current_dir(root.path())
         .env("PATH", "/usr/bin:/bin")

@@ -525,6 +525,7 @@ fn ingest_speed(args: &Args) -> anyhow::Result<()> {
         5,
         &config,
         causeway_sim::GenerateOptions {
+            name: None,
             preview: false,
             detections: false,
             progress: false,

@@ -212,6 +212,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             bench: false,
             generator: Some(causeway_sim::Generation::V3),
             test_only: false,
+            name: None,
         })?;
     }
     simulate.done();

@@ -2,7 +2,7 @@
 //! (see the `causeway_sim` crate docs for how labels are made).
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use causeway_sim::{GenerateOptions, SimConfig};
@@ -42,6 +42,11 @@ pub struct Args {
     /// test, a fresh seed for a report). The clips and frames are the same as without it.
     #[arg(long)]
     pub test_only: bool,
+    /// The data set's name (what `import`, `evaluate --dataset` and the explorer call it).
+    /// Default: `causeway-sim-v3-seedN` (`causeway-sim-seedN` under v2); under a `--config`
+    /// other than the defaults, the file's stem joins it: `causeway-sim-v3-shifted-seed99`.
+    #[arg(long)]
+    pub name: Option<String>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -78,7 +83,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     let out = args.out.context("--out is required")?;
+    let name = args
+        .name
+        .unwrap_or_else(|| default_name(args.seed, &config, args.config.as_deref()));
     let opts = GenerateOptions {
+        name: Some(name.clone()),
         preview: args.preview,
         detections: args.detections,
         progress: std::io::stderr().is_terminal(),
@@ -87,5 +96,65 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let summary = causeway_sim::generate(&out, args.clips, args.seed, &config, opts)
         .with_context(|| format!("simulate into {}", out.display()))?;
     println!("simulate: {summary}");
+    println!("data set {name} in {}", out.display());
     Ok(())
+}
+
+/// The seed-only name for the default configuration; the config file's stem beside the seed
+/// for any other, so that a shifted camera's clips never take the default set's name. A config
+/// file that only restates the defaults draws the default clips, so it keeps their name.
+fn default_name(seed: u64, config: &SimConfig, config_path: Option<&Path>) -> String {
+    let defaults = SimConfig {
+        generation: config.generation,
+        ..SimConfig::default()
+    };
+    let label = config_path
+        .filter(|_| *config != defaults)
+        .and_then(Path::file_stem)
+        .map(|stem| stem.to_string_lossy().into_owned());
+    match label {
+        Some(label) => {
+            causeway_sim::dataset::dataset_name_under_config(seed, config.generation, &label)
+        }
+        None => causeway_sim::dataset::dataset_name(seed, config.generation),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_config_other_than_the_defaults_names_its_set_after_the_file() {
+        let mut shifted = SimConfig {
+            generation: causeway_sim::Generation::V3,
+            ..SimConfig::default()
+        };
+        shifted.camera.hfov_deg = 70.0;
+        let path = Path::new("sim/configs/shifted.toml");
+        assert_eq!(
+            default_name(99, &shifted, Some(path)),
+            "causeway-sim-v3-shifted-seed99"
+        );
+        shifted.generation = causeway_sim::Generation::V2;
+        assert_eq!(
+            default_name(99, &shifted, Some(path)),
+            "causeway-sim-shifted-seed99"
+        );
+    }
+
+    #[test]
+    fn the_default_configuration_keeps_the_seed_only_name_even_from_a_file() {
+        let v3 = SimConfig {
+            generation: causeway_sim::Generation::V3,
+            ..SimConfig::default()
+        };
+        let path = Path::new("my-defaults.toml");
+        assert_eq!(default_name(7, &v3, Some(path)), "causeway-sim-v3-seed7");
+        assert_eq!(default_name(7, &v3, None), "causeway-sim-v3-seed7");
+        assert_eq!(
+            default_name(7, &SimConfig::default(), None),
+            "causeway-sim-seed7"
+        );
+    }
 }
