@@ -296,9 +296,14 @@ pub fn benchmark_of_generator(generator: &str) -> Option<&str> {
 /// need different names to sit in one database (a data set is found by its name, and importing
 /// other content under a taken name is refused, to keep the reviewers' labels on it).
 pub fn dataset_name(seed: u64, generation: crate::config::Generation) -> String {
+    format!("{}-seed{seed}", name_prefix(generation))
+}
+
+/// What every simulated set's name starts with: the benchmark, which v2 never spelt out.
+fn name_prefix(generation: crate::config::Generation) -> &'static str {
     match generation {
-        crate::config::Generation::V2 => format!("causeway-sim-seed{seed}"),
-        crate::config::Generation::V3 => format!("causeway-sim-v3-seed{seed}"),
+        crate::config::Generation::V2 => "causeway-sim",
+        crate::config::Generation::V3 => "causeway-sim-v3",
     }
 }
 
@@ -327,10 +332,7 @@ pub fn dataset_name_under_config(
     if label.is_empty() {
         return dataset_name(seed, generation);
     }
-    match generation {
-        crate::config::Generation::V2 => format!("causeway-sim-{label}-seed{seed}"),
-        crate::config::Generation::V3 => format!("causeway-sim-v3-{label}-seed{seed}"),
-    }
+    format!("{}-{label}-seed{seed}", name_prefix(generation))
 }
 
 /// The same clips with every one of them in `test` (for [`GenerateOptions::test_only`]).
